@@ -1,0 +1,110 @@
+//! The closed set of primitive shapes, each in its own object space.
+//!
+//! Every shape answers two questions, split so the nearest-hit search stays
+//! cheap: [`Shape::nearest_hit_distance`] finds only the ray parameter, and
+//! [`Shape::surface_point`] builds the full hit (refined position, normal,
+//! error bound) once, for the winning shape alone. Dispatch is a `match` on a
+//! closed enum: no trait objects, no allocation.
+
+mod disc;
+mod hyperboloid;
+mod plane;
+mod rectangle;
+mod sphere;
+
+pub use disc::Disc;
+pub use hyperboloid::HyperboloidSurface;
+pub use plane::Plane;
+pub use rectangle::Rectangle;
+pub use sphere::Sphere;
+
+use crate::ray::{Ray, SurfacePoint};
+
+/// A primitive shape in object space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    Sphere(Sphere),
+    Plane(Plane),
+    Rectangle(Rectangle),
+    Disc(Disc),
+    HyperboloidSurface(HyperboloidSurface),
+}
+
+impl Shape {
+    /// The smallest `t` in `(0, ray.t_max)` where the ray meets the shape.
+    #[inline]
+    pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
+        match self {
+            Shape::Sphere(s) => s.nearest_hit_distance(ray),
+            Shape::Plane(s) => s.nearest_hit_distance(ray),
+            Shape::Rectangle(s) => s.nearest_hit_distance(ray),
+            Shape::Disc(s) => s.nearest_hit_distance(ray),
+            Shape::HyperboloidSurface(s) => s.nearest_hit_distance(ray),
+        }
+    }
+
+    /// The surface point at a `t` returned by `nearest_hit_distance`.
+    pub fn surface_point(&self, ray: &Ray, t: f64) -> SurfacePoint {
+        match self {
+            Shape::Sphere(s) => s.surface_point(ray, t),
+            Shape::Plane(s) => s.surface_point(ray, t),
+            Shape::Rectangle(s) => s.surface_point(ray, t),
+            Shape::Disc(s) => s.surface_point(ray, t),
+            Shape::HyperboloidSurface(s) => s.surface_point(ray, t),
+        }
+    }
+
+    /// Whether the shape bounds a volume on its own (only spheres do; the
+    /// hyperboloid is closed by its caps as a compound).
+    pub fn is_closed(&self) -> bool {
+        matches!(self, Shape::Sphere(_))
+    }
+}
+
+/// The intersection of a ray with the plane through `point` with unit
+/// `normal`: the parameter, or `None` when the ray is parallel to it.
+#[inline]
+pub(crate) fn plane_hit_parameter(ray: &Ray, point: glam::DVec3, normal: glam::DVec3) -> Option<f64> {
+    let denominator = normal.dot(ray.direction);
+    if denominator == 0.0 {
+        return None;
+    }
+    let t = normal.dot(point - ray.origin) / denominator;
+    (t > 0.0 && t < ray.t_max).then_some(t)
+}
+
+/// The point at `t` on a ray, projected back onto the plane through `point`
+/// with unit `normal`, with its error bound.
+pub(crate) fn point_on_plane(
+    ray: &Ray,
+    t: f64,
+    point: glam::DVec3,
+    normal: glam::DVec3,
+) -> SurfacePoint {
+    let raw = ray.at(t);
+    let position = raw - normal * normal.dot(raw - point);
+    let magnitude = crate::ray::max_abs_component(position) + crate::ray::max_abs_component(point);
+    SurfacePoint {
+        position,
+        normal,
+        error_bound: crate::ray::position_error_bound(magnitude),
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    use super::*;
+    use glam::DVec3;
+
+    pub fn ray(origin: [f64; 3], direction: [f64; 3]) -> Ray {
+        Ray::new(DVec3::from(origin), DVec3::from(direction).normalize())
+    }
+
+    pub fn assert_close(a: DVec3, b: DVec3, tolerance: f64) {
+        assert!((a - b).length() <= tolerance, "{a} != {b} (tolerance {tolerance})");
+    }
+
+    pub fn hit(shape: &Shape, ray: &Ray) -> Option<SurfacePoint> {
+        shape.nearest_hit_distance(ray).map(|t| shape.surface_point(ray, t))
+    }
+}
