@@ -1,0 +1,158 @@
+//! The validated runtime scene: what the tracer needs, nothing more.
+//!
+//! [`description`] is what the file says; [`load`] checks it and builds a
+//! [`Scene`]: flattened primitives with their transforms, only the materials
+//! that objects use, resolved indices instead of names. Every primitive keeps
+//! the element path and file location it came from.
+
+pub mod description;
+pub mod diagnostics;
+pub mod load;
+pub mod source_map;
+
+use glam::DVec3;
+
+use crate::camera::Camera;
+use crate::color::Color;
+use crate::light::Light;
+use crate::material::Material;
+use crate::ray::{Ray, SurfacePoint};
+use crate::shapes::Shape;
+use crate::transform::Transform;
+use source_map::Location;
+
+pub use diagnostics::{Diagnostic, SceneError, Severity};
+pub use load::{LoadedScene, SceneOverrides, load_scene_file, load_scene_text};
+
+/// The features a render uses: the report's mode flags after overrides.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderMode {
+    /// Specular highlights (without it: ambient and diffuse only).
+    pub full_phong: bool,
+    pub shadow: bool,
+    pub reflection: bool,
+    pub refraction: bool,
+    pub multithread: bool,
+}
+
+/// Where a scene element came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneElement {
+    /// Element path such as `objects[3]` or `objects[0].objects[1]`.
+    pub path: String,
+    pub location: Option<Location>,
+}
+
+/// One shape with its placement and material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Primitive {
+    pub shape: Shape,
+    /// `None` when the shape is already in world space.
+    pub transform: Option<Transform>,
+    pub material: usize,
+    /// Index into [`Scene::elements`].
+    pub element: usize,
+}
+
+/// A hit on a primitive, in world space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceHit {
+    pub distance: f64,
+    pub point: SurfacePoint,
+    pub primitive: usize,
+}
+
+impl Primitive {
+    #[inline]
+    fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
+        match &self.transform {
+            None => self.shape.nearest_hit_distance(ray),
+            Some(transform) => self.shape.nearest_hit_distance(&transform.ray_to_object(ray)),
+        }
+    }
+
+    fn surface_point(&self, ray: &Ray, t: f64) -> SurfacePoint {
+        match &self.transform {
+            None => self.shape.surface_point(ray, t),
+            Some(transform) => {
+                let local = self.shape.surface_point(&transform.ray_to_object(ray), t);
+                let position = transform.point_to_world(local.position);
+                SurfacePoint {
+                    position,
+                    normal: transform.normal_to_world(local.normal),
+                    error_bound: transform.error_bound_to_world(local.error_bound, position),
+                }
+            }
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub camera: Camera,
+    pub mode: RenderMode,
+    pub reflection_depth: u32,
+    pub background: Color,
+    pub ambient: Color,
+    pub seed: u64,
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    pub primitives: Vec<Primitive>,
+    pub elements: Vec<SceneElement>,
+}
+
+impl Scene {
+    /// The nearest hit along `ray` within `(0, ray.t_max)`.
+    pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+        let mut nearest = *ray;
+        let mut winner = None;
+        for (index, primitive) in self.primitives.iter().enumerate() {
+            if let Some(t) = primitive.nearest_hit_distance(&nearest) {
+                nearest.t_max = t;
+                winner = Some(index);
+            }
+        }
+        winner.map(|index| SurfaceHit {
+            distance: nearest.t_max,
+            point: self.primitives[index].surface_point(ray, nearest.t_max),
+            primitive: index,
+        })
+    }
+
+    /// Whether anything lies along `ray` within `(0, ray.t_max)`.
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.primitives
+            .iter()
+            .any(|primitive| primitive.nearest_hit_distance(ray).is_some())
+    }
+
+    pub fn material_of(&self, hit: &SurfaceHit) -> &Material {
+        &self.materials[self.primitives[hit.primitive].material]
+    }
+
+    /// Whether any material the scene uses is a dielectric.
+    pub fn has_dielectrics(&self) -> bool {
+        self.materials.iter().any(Material::is_dielectric)
+    }
+
+    /// The element a primitive came from.
+    pub fn element_of(&self, primitive: usize) -> &SceneElement {
+        &self.elements[self.primitives[primitive].element]
+    }
+
+    /// Whether `point` lies inside a closed, opaque primitive.
+    pub fn inside_opaque_solid(&self, point: DVec3) -> Option<usize> {
+        self.primitives.iter().position(|primitive| {
+            let opaque = !self.materials[primitive.material].is_dielectric();
+            let local = match &primitive.transform {
+                Some(t) => t.ray_to_object(&Ray::new(point, DVec3::X)).origin,
+                None => point,
+            };
+            opaque
+                && match primitive.shape {
+                    Shape::Sphere(s) => (local - s.center).length() < s.radius,
+                    _ => false,
+                }
+        })
+    }
+}
