@@ -269,6 +269,10 @@ impl Scanner<'_> {
             None => true,
             Some(TokenKind::Comma) => {
                 self.index += 1;
+                if matches!(self.peek(0), Some(TokenKind::Close)) {
+                    self.index += 1;
+                    return true;
+                }
                 false
             }
             _ => false,
