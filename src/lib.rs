@@ -1,10 +1,20 @@
 //! rtx: a declarative scene-file Whitted ray tracer.
+//!
+//! The pipeline is: scene text ([`scene::description`], what the file says)
+//! → validation ([`scene::load`]) → runtime [`scene::Scene`] (what the tracer
+//! needs) → [`render::render`] (parallel rows, one [`tracer`] core) →
+//! [`output::write_image_atomically`]. The `rtx` binary is a thin command
+//! line over these calls.
+
 pub mod camera;
 pub mod color;
 pub mod light;
 pub mod material;
+pub mod output;
 pub mod quadratic;
 pub mod ray;
+pub mod render;
 pub mod scene;
 pub mod shapes;
+pub mod tracer;
 pub mod transform;

@@ -1,1 +1,180 @@
-fn main() {}
+//! The `rtx` command line: a thin layer over the `rtx` library.
+//!
+//! Exit status: 0 on success, 2 on usage or scene errors (the input needs
+//! fixing), 1 on any other failure.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use rtx::output::{OutputError, OutputFormat, write_image_atomically};
+use rtx::render::{RenderOptions, RenderStats, render};
+use rtx::scene::description::ModeFlag;
+use rtx::scene::{LoadedScene, SceneError, SceneOverrides, load_scene_file};
+
+#[derive(Parser)]
+#[command(name = "rtx", version, about = "Render declarative RON scene files with a Whitted ray tracer")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene to a .png or .bmp image.
+    Render(RenderArgs),
+    /// Validate a scene without rendering it (exit 0 if valid, 2 if not).
+    Check {
+        /// Scene file (.ron).
+        scene: PathBuf,
+    },
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Scene file (.ron).
+    scene: PathBuf,
+    /// Output image; the extension (.png or .bmp) picks the format.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Override the image width in pixels.
+    #[arg(long)]
+    width: Option<u32>,
+    /// Override the image height in pixels.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Worker threads (default: all cores with Multithread on, else 1).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    threads: Option<u32>,
+    /// Override render.reflection_depth.
+    #[arg(long)]
+    reflection_depth: Option<u32>,
+    /// Turn a mode flag on (repeatable), e.g. --enable reflection.
+    #[arg(long, value_name = "FLAG", value_parser = parse_mode_flag)]
+    enable: Vec<ModeFlag>,
+    /// Turn a mode flag off (repeatable), e.g. --disable shadow.
+    #[arg(long, value_name = "FLAG", value_parser = parse_mode_flag)]
+    disable: Vec<ModeFlag>,
+    /// Print nothing but errors and warnings.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn parse_mode_flag(name: &str) -> Result<ModeFlag, String> {
+    ModeFlag::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = ModeFlag::ALL.iter().map(|f| f.name()).collect();
+        format!("unknown mode flag {name:?}; flags are {}", names.join(", "))
+    })
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => run_render(args),
+        Command::Check { scene } => run_check(&scene),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("rtx: {error:#}");
+            ExitCode::from(exit_status(&error))
+        }
+    }
+}
+
+/// 2 for problems in the user's input, 1 for everything else.
+fn exit_status(error: &anyhow::Error) -> u8 {
+    for cause in error.chain() {
+        if cause.downcast_ref::<SceneError>().is_some() {
+            return 2;
+        }
+        if let Some(OutputError::UnsupportedExtension { .. }) = cause.downcast_ref::<OutputError>() {
+            return 2;
+        }
+    }
+    1
+}
+
+fn print_warnings(loaded: &LoadedScene) {
+    for warning in &loaded.warnings {
+        eprintln!("{warning}");
+    }
+}
+
+fn run_check(scene: &Path) -> anyhow::Result<()> {
+    let loaded = load_scene_file(scene, &SceneOverrides::default())?;
+    print_warnings(&loaded);
+    let s = &loaded.scene;
+    println!(
+        "{}: ok ({} primitives, {} materials, {} lights, {}x{})",
+        scene.display(),
+        s.primitives.len(),
+        s.materials.len(),
+        s.lights.len(),
+        s.camera.width,
+        s.camera.height
+    );
+    Ok(())
+}
+
+fn run_render(args: RenderArgs) -> anyhow::Result<()> {
+    // Refuse a bad output name before any work is done.
+    OutputFormat::from_path(&args.output)?;
+    let overrides = SceneOverrides {
+        width: args.width,
+        height: args.height,
+        reflection_depth: args.reflection_depth,
+        enable: args.enable,
+        disable: args.disable,
+    };
+    let loaded = load_scene_file(&args.scene, &overrides)?;
+    print_warnings(&loaded);
+    let scene = &loaded.scene;
+
+    let show_progress = !args.quiet && std::io::stderr().is_terminal();
+    let progress = if show_progress {
+        let bar = ProgressBar::new(u64::from(scene.camera.height));
+        if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} rows  {elapsed} (eta {eta})") {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let options = RenderOptions {
+        threads: args.threads.map(|t| t as usize),
+    };
+    let (framebuffer, stats) =
+        render(scene, &options, &|| progress.inc(1)).context("render failed")?;
+    progress.finish_and_clear();
+
+    write_image_atomically(&args.output, framebuffer.width, framebuffer.height, &framebuffer.to_srgb8())?;
+    if !args.quiet {
+        println!("{}", summary_line(&args.output, framebuffer.width, framebuffer.height, &stats));
+    }
+    Ok(())
+}
+
+fn summary_line(output: &Path, width: u32, height: u32, stats: &RenderStats) -> String {
+    let c = &stats.counts;
+    let mut line = format!(
+        "{}: {width}x{height}, rays: {} camera, {} shadow, {} reflection, {} refraction; {:.3} s, {:.2} Mrays/s, {} thread{}",
+        output.display(),
+        c.camera,
+        c.shadow,
+        c.reflection,
+        c.refraction,
+        stats.seconds,
+        stats.rays_per_second() / 1e6,
+        stats.threads,
+        if stats.threads == 1 { "" } else { "s" },
+    );
+    if c.non_finite_samples > 0 {
+        line.push_str(&format!("; {} non-finite samples replaced by black", c.non_finite_samples));
+    }
+    line
+}

@@ -1,0 +1,236 @@
+//! The Whitted tracer: the colour seen along one camera ray.
+//!
+//! Whitted shading is linear in the colours of the secondary rays it spawns:
+//! `colour = local + w_r * trace(reflected) + w_t * trace(refracted)`. So
+//! instead of recursing (400 mirror bounces would need 400 stack frames on a
+//! worker thread), the tracer keeps a work list of pending rays, each with
+//! the weight its colour contributes to the pixel, and sums as it goes. The
+//! list lives in a [`TraceScratch`] reused across rays, so tracing allocates
+//! nothing once it has warmed up, and stack use is constant at any depth.
+//!
+//! Branches whose weight falls below [`MIN_RAY_WEIGHT`] are dropped: a glass
+//! panel splits every ray in two, and 2^400 branches are not traceable. A
+//! perfect mirror has weight 1, so mirror chains always run to full depth.
+
+use glam::DVec3;
+
+use crate::color::Color;
+use crate::material::{Material, fresnel_dielectric, refracted_cosine};
+use crate::ray::Ray;
+use crate::scene::{Scene, SurfaceHit};
+
+/// Weight below which a secondary branch is not traced: 1/16 of one 8-bit
+/// step at full brightness.
+pub const MIN_RAY_WEIGHT: f64 = 1.0 / (255.0 * 16.0);
+
+/// Rays cast, by kind, and non-finite values caught.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    pub camera: u64,
+    pub shadow: u64,
+    pub reflection: u64,
+    pub refraction: u64,
+    /// Pixel samples that came out NaN or infinite and were replaced by
+    /// black. Zero on every committed scene; non-zero means a bug.
+    pub non_finite_samples: u64,
+}
+
+impl RayCounts {
+    pub fn total(&self) -> u64 {
+        self.camera + self.shadow + self.reflection + self.refraction
+    }
+}
+
+impl std::ops::AddAssign for RayCounts {
+    fn add_assign(&mut self, other: RayCounts) {
+        self.camera += other.camera;
+        self.shadow += other.shadow;
+        self.reflection += other.reflection;
+        self.refraction += other.refraction;
+        self.non_finite_samples += other.non_finite_samples;
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum RayKind {
+    Camera,
+    Reflection,
+    Refraction,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct PendingRay {
+    ray: Ray,
+    /// Share of this ray's colour in the pixel.
+    weight: Color,
+    /// Bounces since the camera ray.
+    depth: u32,
+    kind: RayKind,
+    /// Per-unit-length attenuation along this ray: the medium's absorption
+    /// plus, for rays leaving a non-mirror reflector, its distance falloff.
+    extinction: Color,
+}
+
+/// Per-thread memory of the tracer, reused from ray to ray.
+#[derive(Debug, Default)]
+pub struct TraceScratch {
+    pending: Vec<PendingRay>,
+}
+
+/// The colour along a camera ray, with every ray it causes counted.
+pub fn trace_camera_ray(scene: &Scene, ray: Ray, scratch: &mut TraceScratch, counts: &mut RayCounts) -> Color {
+    let pending = &mut scratch.pending;
+    pending.clear();
+    pending.push(PendingRay {
+        ray,
+        weight: Color::ONE,
+        depth: 0,
+        kind: RayKind::Camera,
+        extinction: Color::ZERO,
+    });
+    let mut total = Color::ZERO;
+    while let Some(current) = pending.pop() {
+        match current.kind {
+            RayKind::Camera => counts.camera += 1,
+            RayKind::Reflection => counts.reflection += 1,
+            RayKind::Refraction => counts.refraction += 1,
+        }
+        let Some(hit) = scene.intersect(&current.ray) else {
+            total += current.weight * scene.background;
+            continue;
+        };
+        let weight = if current.extinction == Color::ZERO {
+            current.weight
+        } else {
+            current.weight * (-current.extinction * hit.distance).exp()
+        };
+        let material = scene.material_of(&hit);
+        total += weight * shade_direct(scene, &hit, &current.ray, material, counts);
+        if current.depth < scene.reflection_depth {
+            spawn_secondary_rays(scene, &hit, &current, weight, material, pending);
+        }
+    }
+    total
+}
+
+/// The normal on the side the ray arrived from.
+fn facing_normal(normal: DVec3, incoming: DVec3) -> DVec3 {
+    if normal.dot(incoming) < 0.0 { normal } else { -normal }
+}
+
+/// Mirror direction of `direction` about `normal`, renormalised.
+fn reflect(direction: DVec3, normal: DVec3) -> DVec3 {
+    (direction - normal * (2.0 * direction.dot(normal))).normalize()
+}
+
+/// Ambient plus, for each light the point sees, Phong diffuse and (with
+/// `FullPhong`) specular terms. With `Shadow` on, one shadow ray per light
+/// decides whether the light is seen; any object blocks it, the hit object
+/// included, as in the report.
+fn shade_direct(scene: &Scene, hit: &SurfaceHit, ray: &Ray, material: &Material, counts: &mut RayCounts) -> Color {
+    let point = &hit.point;
+    let normal = facing_normal(point.normal, ray.direction);
+    let to_viewer = -ray.direction;
+    let mut color = material.ambient * scene.ambient;
+    for light in &scene.lights {
+        let to_light = light.position - point.position;
+        let distance = to_light.length();
+        if distance == 0.0 {
+            continue;
+        }
+        let light_direction = to_light / distance;
+        let cos_light = normal.dot(light_direction);
+        if cos_light <= 0.0 {
+            continue;
+        }
+        let emission = light.emission_factor(-light_direction);
+        if emission == 0.0 {
+            continue;
+        }
+        if scene.mode.shadow {
+            counts.shadow += 1;
+            let (shadow_ray, _) = point.spawn_ray_towards(light.position);
+            if scene.occluded(&shadow_ray) {
+                continue;
+            }
+        }
+        let mut response = material.diffuse * cos_light;
+        if scene.mode.full_phong && material.specular != Color::ZERO {
+            let mirrored = normal * (2.0 * cos_light) - light_direction;
+            let cos_highlight = mirrored.dot(to_viewer);
+            if cos_highlight > 0.0 {
+                response += material.specular * cos_highlight.powf(material.shininess);
+            }
+        }
+        color += light.radiance * emission * response;
+    }
+    color
+}
+
+fn spawn_secondary_rays(
+    scene: &Scene,
+    hit: &SurfaceHit,
+    parent: &PendingRay,
+    weight: Color,
+    material: &Material,
+    pending: &mut Vec<PendingRay>,
+) {
+    let direction = parent.ray.direction;
+    let push = |pending: &mut Vec<PendingRay>, new_direction: DVec3, share: Color, kind, extinction| {
+        let weight = weight * share;
+        if weight.max_element() >= MIN_RAY_WEIGHT {
+            pending.push(PendingRay {
+                ray: hit.point.spawn_ray(new_direction),
+                weight,
+                depth: parent.depth + 1,
+                kind,
+                extinction,
+            });
+        }
+    };
+    match material.refractive_index {
+        Some(index) if scene.mode.reflection || scene.mode.refraction => {
+            let entering = direction.dot(hit.point.normal) < 0.0;
+            let normal = facing_normal(hit.point.normal, direction);
+            let eta_ratio = if entering { 1.0 / index } else { index };
+            let cos_incident = (-direction.dot(normal)).clamp(0.0, 1.0);
+            let reflectance = fresnel_dielectric(cos_incident, eta_ratio);
+            if scene.mode.reflection {
+                push(
+                    pending,
+                    reflect(direction, normal),
+                    Color::splat(reflectance),
+                    RayKind::Reflection,
+                    parent.extinction,
+                );
+            }
+            if scene.mode.refraction {
+                if let Some(cos_refracted) = refracted_cosine(cos_incident, eta_ratio) {
+                    let refracted =
+                        (direction * eta_ratio + normal * (eta_ratio * cos_incident - cos_refracted)).normalize();
+                    let medium = if entering { material.absorption } else { Color::ZERO };
+                    push(
+                        pending,
+                        refracted,
+                        Color::splat(1.0 - reflectance),
+                        RayKind::Refraction,
+                        medium,
+                    );
+                }
+            }
+        }
+        Some(_) => {}
+        None if scene.mode.reflection && material.reflectivity > 0.0 => {
+            let falloff = if material.perfect_mirror { 0.0 } else { material.reflection_falloff };
+            let normal = facing_normal(hit.point.normal, direction);
+            push(
+                pending,
+                reflect(direction, normal),
+                Color::splat(material.reflectivity),
+                RayKind::Reflection,
+                parent.extinction + Color::splat(falloff),
+            );
+        }
+        None => {}
+    }
+}
