@@ -50,7 +50,9 @@ impl Light {
                 if span <= 0.0 {
                     return 1.0;
                 }
-                ((cos_angle - cone.cos_cone_angle) / span).clamp(0.0, 1.0).powf(cone.falloff)
+                ((cos_angle - cone.cos_cone_angle) / span)
+                    .clamp(0.0, 1.0)
+                    .powf(cone.falloff)
             }
         }
     }

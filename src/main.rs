@@ -17,7 +17,11 @@ use rtx::scene::description::ModeFlag;
 use rtx::scene::{LoadedScene, SceneError, SceneOverrides, load_scene_file};
 
 #[derive(Parser)]
-#[command(name = "rtx", version, about = "Render declarative RON scene files with a Whitted ray tracer")]
+#[command(
+    name = "rtx",
+    version,
+    about = "Render declarative RON scene files with a Whitted ray tracer"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -148,13 +152,20 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     let options = RenderOptions {
         threads: args.threads.map(|t| t as usize),
     };
-    let (framebuffer, stats) =
-        render(scene, &options, &|| progress.inc(1)).context("render failed")?;
+    let (framebuffer, stats) = render(scene, &options, &|| progress.inc(1)).context("render failed")?;
     progress.finish_and_clear();
 
-    write_image_atomically(&args.output, framebuffer.width, framebuffer.height, &framebuffer.to_srgb8())?;
+    write_image_atomically(
+        &args.output,
+        framebuffer.width,
+        framebuffer.height,
+        &framebuffer.to_srgb8(),
+    )?;
     if !args.quiet {
-        println!("{}", summary_line(&args.output, framebuffer.width, framebuffer.height, &stats));
+        println!(
+            "{}",
+            summary_line(&args.output, framebuffer.width, framebuffer.height, &stats)
+        );
     }
     Ok(())
 }
@@ -174,7 +185,10 @@ fn summary_line(output: &Path, width: u32, height: u32, stats: &RenderStats) -> 
         if stats.threads == 1 { "" } else { "s" },
     );
     if c.non_finite_samples > 0 {
-        line.push_str(&format!("; {} non-finite samples replaced by black", c.non_finite_samples));
+        line.push_str(&format!(
+            "; {} non-finite samples replaced by black",
+            c.non_finite_samples
+        ));
     }
     line
 }

@@ -103,7 +103,11 @@ pub fn fresnel_dielectric(cos_incident: f64, eta_ratio: f64) -> f64 {
     let r_perpendicular = (eta_ratio * cos_i - cos_t) / (eta_ratio * cos_i + cos_t);
     let r_parallel = (cos_i - eta_ratio * cos_t) / (cos_i + eta_ratio * cos_t);
     let reflectance = 0.5 * (r_perpendicular * r_perpendicular + r_parallel * r_parallel);
-    if reflectance.is_finite() { reflectance.clamp(0.0, 1.0) } else { 1.0 }
+    if reflectance.is_finite() {
+        reflectance.clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
 }
 
 /// The cosine of the refracted angle by Snell's law, or `None` under total
@@ -122,9 +126,18 @@ mod tests {
 
     #[test]
     fn presets_carry_the_reports_indices() {
-        assert_eq!(Material::preset("water").and_then(|m| m.refractive_index), Some(1.33));
-        assert_eq!(Material::preset("glass").and_then(|m| m.refractive_index), Some(1.6));
-        assert_eq!(Material::preset("diamond").and_then(|m| m.refractive_index), Some(2.24));
+        assert_eq!(
+            Material::preset("water").and_then(|m| m.refractive_index),
+            Some(1.33)
+        );
+        assert_eq!(
+            Material::preset("glass").and_then(|m| m.refractive_index),
+            Some(1.6)
+        );
+        assert_eq!(
+            Material::preset("diamond").and_then(|m| m.refractive_index),
+            Some(2.24)
+        );
         assert!(Material::preset("mirror").is_some_and(|m| m.perfect_mirror));
         assert!(Material::preset("marble").is_none());
     }

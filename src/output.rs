@@ -61,15 +61,19 @@ pub fn write_image_atomically(path: &Path, width: u32, height: u32, rgb: &[u8]) 
         Some(parent) if !parent.as_os_str().is_empty() => parent.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let temporary = directory.join(format!(".{file_name}.rtx-tmp-{}", std::process::id()));
     let result = (|| {
         let file = std::fs::File::create(&temporary).map_err(io_error)?;
         let mut writer = BufWriter::new(file);
-        let image = image::RgbImage::from_raw(width, height, rgb.to_vec()).ok_or_else(|| OutputError::Encode {
-            path: path.to_path_buf(),
-            message: format!("{} bytes do not make a {width}x{height} RGB image", rgb.len()),
-        })?;
+        let image =
+            image::RgbImage::from_raw(width, height, rgb.to_vec()).ok_or_else(|| OutputError::Encode {
+                path: path.to_path_buf(),
+                message: format!("{} bytes do not make a {width}x{height} RGB image", rgb.len()),
+            })?;
         let mut encoded = std::io::Cursor::new(Vec::new());
         image
             .write_to(&mut encoded, format.image_format())
@@ -78,7 +82,9 @@ pub fn write_image_atomically(path: &Path, width: u32, height: u32, rgb: &[u8]) 
                 message: error.to_string(),
             })?;
         writer.write_all(encoded.get_ref()).map_err(io_error)?;
-        let file = writer.into_inner().map_err(|error| io_error(error.into_error()))?;
+        let file = writer
+            .into_inner()
+            .map_err(|error| io_error(error.into_error()))?;
         file.sync_all().map_err(io_error)?;
         std::fs::rename(&temporary, path).map_err(io_error)
     })();
@@ -94,8 +100,14 @@ mod tests {
 
     #[test]
     fn format_follows_the_extension() {
-        assert_eq!(OutputFormat::from_path(Path::new("a/b.PNG")).ok(), Some(OutputFormat::Png));
-        assert_eq!(OutputFormat::from_path(Path::new("b.bmp")).ok(), Some(OutputFormat::Bmp));
+        assert_eq!(
+            OutputFormat::from_path(Path::new("a/b.PNG")).ok(),
+            Some(OutputFormat::Png)
+        );
+        assert_eq!(
+            OutputFormat::from_path(Path::new("b.bmp")).ok(),
+            Some(OutputFormat::Bmp)
+        );
         assert!(OutputFormat::from_path(Path::new("b.jpg")).is_err());
         assert!(OutputFormat::from_path(Path::new("noextension")).is_err());
     }

@@ -111,12 +111,25 @@ pub fn render(
         seconds: started.elapsed().as_secs_f64(),
         threads,
     };
-    Ok((Framebuffer { width, height, pixels }, stats))
+    Ok((
+        Framebuffer {
+            width,
+            height,
+            pixels,
+        },
+        stats,
+    ))
 }
 
 /// One pixel: a camera ray through its centre; a non-finite result is
 /// counted and replaced by black.
-pub fn render_pixel(scene: &Scene, x: u32, y: u32, scratch: &mut TraceScratch, counts: &mut RayCounts) -> Color {
+pub fn render_pixel(
+    scene: &Scene,
+    x: u32,
+    y: u32,
+    scratch: &mut TraceScratch,
+    counts: &mut RayCounts,
+) -> Color {
     let ray = scene.camera.primary_ray(x as f64 + 0.5, y as f64 + 0.5);
     let color = trace_camera_ray(scene, ray, scratch, counts);
     if color.is_finite() {

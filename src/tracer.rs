@@ -78,7 +78,12 @@ pub struct TraceScratch {
 }
 
 /// The colour along a camera ray, with every ray it causes counted.
-pub fn trace_camera_ray(scene: &Scene, ray: Ray, scratch: &mut TraceScratch, counts: &mut RayCounts) -> Color {
+pub fn trace_camera_ray(
+    scene: &Scene,
+    ray: Ray,
+    scratch: &mut TraceScratch,
+    counts: &mut RayCounts,
+) -> Color {
     let pending = &mut scratch.pending;
     pending.clear();
     pending.push(PendingRay {
@@ -115,7 +120,11 @@ pub fn trace_camera_ray(scene: &Scene, ray: Ray, scratch: &mut TraceScratch, cou
 
 /// The normal on the side the ray arrived from.
 fn facing_normal(normal: DVec3, incoming: DVec3) -> DVec3 {
-    if normal.dot(incoming) < 0.0 { normal } else { -normal }
+    if normal.dot(incoming) < 0.0 {
+        normal
+    } else {
+        -normal
+    }
 }
 
 /// Mirror direction of `direction` about `normal`, renormalised.
@@ -127,7 +136,13 @@ fn reflect(direction: DVec3, normal: DVec3) -> DVec3 {
 /// `FullPhong`) specular terms. With `Shadow` on, one shadow ray per light
 /// decides whether the light is seen; any object blocks it, the hit object
 /// included, as in the report.
-fn shade_direct(scene: &Scene, hit: &SurfaceHit, ray: &Ray, material: &Material, counts: &mut RayCounts) -> Color {
+fn shade_direct(
+    scene: &Scene,
+    hit: &SurfaceHit,
+    ray: &Ray,
+    material: &Material,
+    counts: &mut RayCounts,
+) -> Color {
     let point = &hit.point;
     let normal = facing_normal(point.normal, ray.direction);
     let to_viewer = -ray.direction;
@@ -204,24 +219,32 @@ fn spawn_secondary_rays(
                     parent.extinction,
                 );
             }
-            if scene.mode.refraction {
-                if let Some(cos_refracted) = refracted_cosine(cos_incident, eta_ratio) {
-                    let refracted =
-                        (direction * eta_ratio + normal * (eta_ratio * cos_incident - cos_refracted)).normalize();
-                    let medium = if entering { material.absorption } else { Color::ZERO };
-                    push(
-                        pending,
-                        refracted,
-                        Color::splat(1.0 - reflectance),
-                        RayKind::Refraction,
-                        medium,
-                    );
-                }
+            if scene.mode.refraction
+                && let Some(cos_refracted) = refracted_cosine(cos_incident, eta_ratio)
+            {
+                let refracted =
+                    (direction * eta_ratio + normal * (eta_ratio * cos_incident - cos_refracted)).normalize();
+                let medium = if entering {
+                    material.absorption
+                } else {
+                    Color::ZERO
+                };
+                push(
+                    pending,
+                    refracted,
+                    Color::splat(1.0 - reflectance),
+                    RayKind::Refraction,
+                    medium,
+                );
             }
         }
         Some(_) => {}
         None if scene.mode.reflection && material.reflectivity > 0.0 => {
-            let falloff = if material.perfect_mirror { 0.0 } else { material.reflection_falloff };
+            let falloff = if material.perfect_mirror {
+                0.0
+            } else {
+                material.reflection_falloff
+            };
             let normal = facing_normal(hit.point.normal, direction);
             push(
                 pending,

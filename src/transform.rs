@@ -93,8 +93,7 @@ impl Transform {
     /// object-space error magnified by the linear part, plus the rounding of
     /// the mapping itself.
     pub fn error_bound_to_world(&self, object_error: f64, world_point: DVec3) -> f64 {
-        object_error * self.magnification
-            + crate::ray::position_error_bound(max_abs_component(world_point))
+        object_error * self.magnification + crate::ray::position_error_bound(max_abs_component(world_point))
     }
 }
 
@@ -104,11 +103,8 @@ mod tests {
 
     #[test]
     fn zero_scale_is_singular() {
-        let t = Transform::from_scale_rotation_translation(
-            DVec3::new(1.0, 0.0, 1.0),
-            DVec3::ZERO,
-            DVec3::ZERO,
-        );
+        let t =
+            Transform::from_scale_rotation_translation(DVec3::new(1.0, 0.0, 1.0), DVec3::ZERO, DVec3::ZERO);
         assert!(t.is_none());
     }
 
@@ -127,15 +123,14 @@ mod tests {
 
     #[test]
     fn normals_stay_perpendicular_under_non_uniform_scale() {
-        let t = Transform::from_scale_rotation_translation(
-            DVec3::new(4.0, 1.0, 1.0),
-            DVec3::ZERO,
-            DVec3::ZERO,
-        )
-        .expect("non-singular");
+        let t =
+            Transform::from_scale_rotation_translation(DVec3::new(4.0, 1.0, 1.0), DVec3::ZERO, DVec3::ZERO)
+                .expect("non-singular");
         // The plane x + y = 1 has normal (1,1,0); its tangent (1,-1,0) maps to (4,-1,0).
         let normal = t.normal_to_world(DVec3::new(1.0, 1.0, 0.0));
-        let tangent = t.world_from_object().transform_vector3(DVec3::new(1.0, -1.0, 0.0));
+        let tangent = t
+            .world_from_object()
+            .transform_vector3(DVec3::new(1.0, -1.0, 0.0));
         assert!(normal.dot(tangent).abs() < 1e-12);
         assert!((normal.length() - 1.0).abs() < 1e-12);
     }

@@ -417,8 +417,7 @@ impl<'de> Deserialize<'de> for ScaleDescription {
 pub fn parse_scene_text(text: &str) -> Result<SceneDescription, ron::error::SpannedError> {
     ron::Options::default()
         .with_default_extension(
-            ron::extensions::Extensions::IMPLICIT_SOME
-                | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+            ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
         )
         .from_str(text)
 }
@@ -474,7 +473,10 @@ mod tests {
 
     #[test]
     fn mode_flag_names_parse_loosely() {
-        assert_eq!(ModeFlag::from_name("soft-shadow-low"), Some(ModeFlag::SoftShadowLow));
+        assert_eq!(
+            ModeFlag::from_name("soft-shadow-low"),
+            Some(ModeFlag::SoftShadowLow)
+        );
         assert_eq!(ModeFlag::from_name("ssaa16"), Some(ModeFlag::SSAA16));
         assert_eq!(ModeFlag::from_name("bogus"), None);
     }

@@ -56,7 +56,11 @@ pub fn load_scene_file(path: &Path, overrides: &SceneOverrides) -> Result<Loaded
 }
 
 /// Validates scene text; `file` names it in messages.
-pub fn load_scene_text(text: &str, file: &str, overrides: &SceneOverrides) -> Result<LoadedScene, SceneError> {
+pub fn load_scene_text(
+    text: &str,
+    file: &str,
+    overrides: &SceneOverrides,
+) -> Result<LoadedScene, SceneError> {
     let description = parse_scene_text(text).map_err(|error| SceneError::Syntax {
         file: file.to_string(),
         location: Location {
@@ -139,7 +143,10 @@ impl Validator<'_> {
     fn point(&mut self, path: &str, t: Triple) -> DVec3 {
         let v = vector(t);
         if !v.is_finite() {
-            self.error(path, format!("({}, {}, {}) has a non-finite component", t.0, t.1, t.2));
+            self.error(
+                path,
+                format!("({}, {}, {}) has a non-finite component", t.0, t.1, t.2),
+            );
         }
         v
     }
@@ -176,7 +183,7 @@ impl Validator<'_> {
     }
 
     fn scene(&mut self, description: &SceneDescription, overrides: &SceneOverrides) -> Option<Scene> {
-        let camera = self.camera(&description.camera, overrides)?;
+        let camera = self.camera(&description.camera, overrides);
         let (mode, reflection_depth) = self.mode(&description.render, overrides);
         let background = self.color("render.background", description.render.background);
         let ambient = self.color("render.ambient", description.render.ambient);
@@ -187,14 +194,14 @@ impl Validator<'_> {
             index_by_name: BTreeMap::new(),
         };
         for (name, material) in &description.materials {
-            if let Some(preset) = &material.preset {
-                if Material::preset(preset).is_none() {
-                    let path = format!("materials.{name}.preset");
-                    let hint = closest_name(preset, PRESET_NAMES)
-                        .map(|s| format!("; did you mean \"{s}\"?"))
-                        .unwrap_or_else(|| format!("; presets are {}", PRESET_NAMES.join(", ")));
-                    self.error(&path, format!("unknown preset \"{preset}\"{hint}"));
-                }
+            if let Some(preset) = &material.preset
+                && Material::preset(preset).is_none()
+            {
+                let path = format!("materials.{name}.preset");
+                let hint = closest_name(preset, PRESET_NAMES)
+                    .map(|s| format!("; did you mean \"{s}\"?"))
+                    .unwrap_or_else(|| format!("; presets are {}", PRESET_NAMES.join(", ")));
+                self.error(&path, format!("unknown preset \"{preset}\"{hint}"));
             }
         }
 
@@ -202,7 +209,15 @@ impl Validator<'_> {
         let mut elements = Vec::new();
         for (index, object) in description.objects.iter().enumerate() {
             let path = format!("objects[{index}]");
-            self.object(object, &path, None, None, &mut materials, &mut primitives, &mut elements);
+            self.object(
+                object,
+                &path,
+                None,
+                None,
+                &mut materials,
+                &mut primitives,
+                &mut elements,
+            );
         }
 
         let used: BTreeSet<&String> = materials.index_by_name.keys().collect();
@@ -222,11 +237,14 @@ impl Validator<'_> {
             }
         }
         if description.objects.is_empty() {
-            self.warning("objects", "the scene has no objects; the image will be the background");
+            self.warning(
+                "objects",
+                "the scene has no objects; the image will be the background",
+            );
         }
 
         let scene = Scene {
-            camera,
+            camera: camera?,
             mode,
             reflection_depth,
             background,
@@ -242,7 +260,9 @@ impl Validator<'_> {
                 let element = scene.element_of(primitive).path.clone();
                 self.warning(
                     &format!("lights[{index}].position"),
-                    format!("the light is inside the opaque closed object {element} and lights nothing outside it"),
+                    format!(
+                        "the light is inside the opaque closed object {element} and lights nothing outside it"
+                    ),
                 );
             }
         }
@@ -255,23 +275,38 @@ impl Validator<'_> {
         let up = self.direction("camera.up", camera.up);
         let mut ok = eye.is_finite() && look_at.is_finite();
         if ok && (look_at - eye).length_squared() == 0.0 {
-            self.error("camera.look_at", "look_at coincides with eye; the camera has no viewing direction");
+            self.error(
+                "camera.look_at",
+                "look_at coincides with eye; the camera has no viewing direction",
+            );
             ok = false;
         }
         if ok {
             let forward = (look_at - eye).normalize();
             if forward.cross(up).length() < 1e-9 {
-                self.error("camera.up", "up is parallel to the viewing direction; choose an up vector across it");
+                self.error(
+                    "camera.up",
+                    "up is parallel to the viewing direction; choose an up vector across it",
+                );
                 ok = false;
             }
         }
         if self.finite("camera.fov", camera.fov) && !(camera.fov > 0.0 && camera.fov < 180.0) {
-            self.error("camera.fov", format!("vertical field of view must be in (0, 180) degrees, got {}", camera.fov));
+            self.error(
+                "camera.fov",
+                format!(
+                    "vertical field of view must be in (0, 180) degrees, got {}",
+                    camera.fov
+                ),
+            );
             ok = false;
         }
         let width = overrides.width.unwrap_or(camera.width);
         let height = overrides.height.unwrap_or(camera.height);
-        for (value, field, flag) in [(width, "camera.width", "--width"), (height, "camera.height", "--height")] {
+        for (value, field, flag) in [
+            (width, "camera.width", "--width"),
+            (height, "camera.height", "--height"),
+        ] {
             let origin = if overrides.width.is_some() && field == "camera.width"
                 || overrides.height.is_some() && field == "camera.height"
             {
@@ -280,7 +315,10 @@ impl Validator<'_> {
                 String::new()
             };
             if value == 0 || value > MAX_IMAGE_SIDE {
-                self.error(field, format!("must be between 1 and {MAX_IMAGE_SIDE} pixels, got {value}{origin}"));
+                self.error(
+                    field,
+                    format!("must be between 1 and {MAX_IMAGE_SIDE} pixels, got {value}{origin}"),
+                );
                 ok = false;
             }
         }
@@ -321,7 +359,9 @@ impl Validator<'_> {
                 | ModeFlag::SoftShadowHigh
                 | ModeFlag::SoftShadowExtreme => self.error(
                     path,
-                    format!("mode {flag} is not yet supported by this version of rtx; remove it from render.mode"),
+                    format!(
+                        "mode {flag} is not yet supported by this version of rtx; remove it from render.mode"
+                    ),
                 ),
             }
         }
@@ -355,13 +395,18 @@ impl Validator<'_> {
                 .collect::<Vec<_>>();
             let hint = match closest_name(name, candidates.iter().copied()) {
                 Some(suggestion) => format!("; did you mean \"{suggestion}\"?"),
-                None => format!("; define it under `materials` or use one of {}", PRESET_NAMES.join(", ")),
+                None => format!(
+                    "; define it under `materials` or use one of {}",
+                    PRESET_NAMES.join(", ")
+                ),
             };
             self.error(path, format!("unknown material \"{name}\"{hint}"));
             Material::plain(name)
         };
         table.built.push(material);
-        table.index_by_name.insert(name.to_string(), table.built.len() - 1);
+        table
+            .index_by_name
+            .insert(name.to_string(), table.built.len() - 1);
         table.built.len() - 1
     }
 
@@ -391,7 +436,10 @@ impl Validator<'_> {
         if let Some(reflectivity) = d.reflectivity {
             let field = join(&path, "reflectivity");
             if self.finite(&field, reflectivity) && !(0.0..=1.0).contains(&reflectivity) {
-                self.error(&field, format!("reflectivity must be in [0, 1], got {reflectivity}"));
+                self.error(
+                    &field,
+                    format!("reflectivity must be in [0, 1], got {reflectivity}"),
+                );
             }
             m.reflectivity = reflectivity;
         }
@@ -425,7 +473,10 @@ impl Validator<'_> {
                 let axis = self.direction(&join(path, "direction"), s.direction);
                 let cone_path = join(path, "cone_angle");
                 if self.finite(&cone_path, s.cone_angle) && !(s.cone_angle > 0.0 && s.cone_angle <= 180.0) {
-                    self.error(&cone_path, format!("cone_angle must be in (0, 180] degrees, got {}", s.cone_angle));
+                    self.error(
+                        &cone_path,
+                        format!("cone_angle must be in (0, 180] degrees, got {}", s.cone_angle),
+                    );
                 }
                 let falloff = self.non_negative(&join(path, "falloff"), s.falloff, "falloff");
                 let kind = LightKind::Spot(SpotCone {
@@ -472,7 +523,10 @@ impl Validator<'_> {
                     return Err(());
                 }
                 if scale.abs().min_element() == 0.0 {
-                    self.error(&scale_path, "scale has a zero component, which flattens the object; use a non-zero scale");
+                    self.error(
+                        &scale_path,
+                        "scale has a zero component, which flattens the object; use a non-zero scale",
+                    );
                     return Err(());
                 }
                 let rotate = self.point(&join(&tpath, "rotate"), d.rotate.unwrap_or_default());
@@ -496,7 +550,10 @@ impl Validator<'_> {
             (Some(t), Some(p)) => match t.followed_by(p) {
                 Some(composed) => Ok(Some(composed)),
                 None => {
-                    self.error(&join(path, "transform"), "transform composed with its group's is singular");
+                    self.error(
+                        &join(path, "transform"),
+                        "transform composed with its group's is singular",
+                    );
                     Err(())
                 }
             },
@@ -591,16 +648,27 @@ impl Validator<'_> {
                 let center = self.point(&join(path, "center"), d.center);
                 let normal = self.direction(&join(path, "normal"), d.normal);
                 let radius = self.positive(&join(path, "radius"), d.radius, "radius");
-                add(Shape::Disc(Disc { center, normal, radius }), material);
+                add(
+                    Shape::Disc(Disc {
+                        center,
+                        normal,
+                        radius,
+                    }),
+                    material,
+                );
             }
             ObjectDescription::Hyperboloid(d) => {
                 let waist_radius = self.positive(&join(path, "waist_radius"), d.waist_radius, "waist_radius");
                 let slope = self.non_negative(&join(path, "slope"), d.slope, "slope");
-                let y_ok = self.finite(&join(path, "y_min"), d.y_min) & self.finite(&join(path, "y_max"), d.y_max);
+                let y_ok =
+                    self.finite(&join(path, "y_min"), d.y_min) & self.finite(&join(path, "y_max"), d.y_max);
                 if y_ok && d.y_min >= d.y_max {
                     self.error(
                         &join(path, "y_max"),
-                        format!("y_max ({}) must be greater than y_min ({}); the surface would be empty", d.y_max, d.y_min),
+                        format!(
+                            "y_max ({}) must be greater than y_min ({}); the surface would be empty",
+                            d.y_max, d.y_min
+                        ),
                     );
                 }
                 let surface = HyperboloidSurface {

@@ -174,10 +174,7 @@ fn tokenize(text: &str) -> Vec<Token> {
                 advance(&mut i, &mut line, &mut column, &chars);
             } else {
                 let mut word = String::new();
-                while i < chars.len()
-                    && !chars[i].is_whitespace()
-                    && !"()[]{}:,\"'#!".contains(chars[i])
-                {
+                while i < chars.len() && !chars[i].is_whitespace() && !"()[]{}:,\"'#!".contains(chars[i]) {
                     word.push(chars[i]);
                     advance(&mut i, &mut line, &mut column, &chars);
                 }

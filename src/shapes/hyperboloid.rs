@@ -105,8 +105,11 @@ mod tests {
 
     #[test]
     fn hit_at_the_waist_from_outside() {
-        let p = hit(&Shape::HyperboloidSurface(surface()), &ray([3.0, 0.0, 0.0], [-1.0, 0.0, 0.0]))
-            .expect("hit");
+        let p = hit(
+            &Shape::HyperboloidSurface(surface()),
+            &ray([3.0, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        )
+        .expect("hit");
         assert_close(p.position, DVec3::new(0.5, 0.0, 0.0), 1e-12);
         assert_close(p.normal, DVec3::X, 1e-12);
     }
@@ -115,8 +118,11 @@ mod tests {
     fn normal_tilts_with_the_flare() {
         let y = 0.75;
         let r = surface().radius_at(y);
-        let p = hit(&Shape::HyperboloidSurface(surface()), &ray([3.0, y, 0.0], [-1.0, 0.0, 0.0]))
-            .expect("hit");
+        let p = hit(
+            &Shape::HyperboloidSurface(surface()),
+            &ray([3.0, y, 0.0], [-1.0, 0.0, 0.0]),
+        )
+        .expect("hit");
         assert_close(p.position, DVec3::new(r, y, 0.0), 1e-12);
         // Gradient (2x, -2 s^2 y, 2z) points outwards and downwards above the waist.
         assert!(p.normal.x > 0.0 && p.normal.y < 0.0);
@@ -126,14 +132,21 @@ mod tests {
     #[test]
     fn clipped_above_y_max() {
         assert!(
-            hit(&Shape::HyperboloidSurface(surface()), &ray([3.0, 1.2, 0.0], [-1.0, 0.0, 0.0])).is_none()
+            hit(
+                &Shape::HyperboloidSurface(surface()),
+                &ray([3.0, 1.2, 0.0], [-1.0, 0.0, 0.0])
+            )
+            .is_none()
         );
     }
 
     #[test]
     fn hit_from_inside_on_the_axis() {
-        let p = hit(&Shape::HyperboloidSurface(surface()), &ray([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]))
-            .expect("hit");
+        let p = hit(
+            &Shape::HyperboloidSurface(surface()),
+            &ray([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        )
+        .expect("hit");
         assert_close(p.position, DVec3::new(0.0, 0.0, 0.5), 1e-12);
     }
 

@@ -75,12 +75,7 @@ pub(crate) fn plane_hit_parameter(ray: &Ray, point: glam::DVec3, normal: glam::D
 
 /// The point at `t` on a ray, projected back onto the plane through `point`
 /// with unit `normal`, with its error bound.
-pub(crate) fn point_on_plane(
-    ray: &Ray,
-    t: f64,
-    point: glam::DVec3,
-    normal: glam::DVec3,
-) -> SurfacePoint {
+pub(crate) fn point_on_plane(ray: &Ray, t: f64, point: glam::DVec3, normal: glam::DVec3) -> SurfacePoint {
     let raw = ray.at(t);
     let position = raw - normal * normal.dot(raw - point);
     let magnitude = crate::ray::max_abs_component(position) + crate::ray::max_abs_component(point);
@@ -101,10 +96,15 @@ pub(crate) mod test_support {
     }
 
     pub fn assert_close(a: DVec3, b: DVec3, tolerance: f64) {
-        assert!((a - b).length() <= tolerance, "{a} != {b} (tolerance {tolerance})");
+        assert!(
+            (a - b).length() <= tolerance,
+            "{a} != {b} (tolerance {tolerance})"
+        );
     }
 
     pub fn hit(shape: &Shape, ray: &Ray) -> Option<SurfacePoint> {
-        shape.nearest_hit_distance(ray).map(|t| shape.surface_point(ray, t))
+        shape
+            .nearest_hit_distance(ray)
+            .map(|t| shape.surface_point(ray, t))
     }
 }

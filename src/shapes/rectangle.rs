@@ -21,7 +21,7 @@ impl Rectangle {
     pub fn new(center: DVec3, edge_u: DVec3, edge_v: DVec3) -> Option<Self> {
         let cross = edge_u.cross(edge_v);
         let area = cross.length();
-        if !(area > 1e-12 * edge_u.length() * edge_v.length()) {
+        if area.is_nan() || area <= 1e-12 * edge_u.length() * edge_v.length() {
             return None;
         }
         let normal = cross / area;
@@ -57,8 +57,7 @@ mod tests {
     fn wall() -> Shape {
         // 4 wide along x, 2 high along y, facing +z.
         Shape::Rectangle(
-            Rectangle::new(DVec3::ZERO, DVec3::new(4.0, 0.0, 0.0), DVec3::new(0.0, 2.0, 0.0))
-                .expect("valid"),
+            Rectangle::new(DVec3::ZERO, DVec3::new(4.0, 0.0, 0.0), DVec3::new(0.0, 2.0, 0.0)).expect("valid"),
         )
     }
 

@@ -1,0 +1,203 @@
+//! The `rtx` binary as a user runs it.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use common::{scenes_dir, scratch_dir};
+
+fn rtx(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rtx"))
+        .args(args)
+        .output()
+        .expect("run rtx")
+}
+
+fn text(output: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+fn path_str(path: &Path) -> &str {
+    path.to_str().expect("utf-8 path")
+}
+
+#[test]
+fn render_writes_bmp_and_png_of_the_requested_size() {
+    let dir = scratch_dir("cli-render");
+    let scene = scenes_dir().join("hyperboloid.ron");
+    for name in ["out.bmp", "out.png"] {
+        let out = dir.join(name);
+        let output = rtx(&[
+            "render",
+            path_str(&scene),
+            "-o",
+            path_str(&out),
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--threads",
+            "2",
+        ]);
+        assert!(output.status.success(), "{}", text(&output));
+        let image = image::open(&out).expect("a valid image").to_rgb8();
+        assert_eq!(image.dimensions(), (64, 48));
+        let summary = text(&output);
+        for field in ["64x48", "camera", "shadow", "reflection", "refraction", "Mrays/s"] {
+            assert!(summary.contains(field), "summary lacks {field}: {summary}");
+        }
+    }
+}
+
+#[test]
+fn broken_scene_exits_2_with_line_and_column_and_writes_nothing() {
+    let dir = scratch_dir("cli-broken");
+    let scene = dir.join("broken.ron");
+    std::fs::write(&scene, "(\n  objects: [\n    Sphere(radius: 1,, ),\n  ],\n)").expect("write");
+    let out = dir.join("out.png");
+    let output = rtx(&["render", path_str(&scene), "-o", path_str(&out)]);
+    assert_eq!(output.status.code(), Some(2), "{}", text(&output));
+    assert!(text(&output).contains("broken.ron:3:"), "{}", text(&output));
+    assert!(!out.exists());
+}
+
+#[test]
+fn invalid_scene_keeps_an_existing_output_file_intact() {
+    let dir = scratch_dir("cli-keep");
+    let scene = dir.join("invalid.ron");
+    std::fs::write(&scene, "(objects: [Sphere(radius: -1)])").expect("write");
+    let out = dir.join("previous.png");
+    std::fs::write(&out, b"previous contents").expect("write");
+    let output = rtx(&["render", path_str(&scene), "-o", path_str(&out)]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(text(&output).contains("objects[0].radius"), "{}", text(&output));
+    assert_eq!(std::fs::read(&out).expect("still there"), b"previous contents");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .expect("list")
+        .filter_map(Result::ok)
+        .filter(|e| e.file_name().to_string_lossy().contains("rtx-tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn unknown_output_extension_is_refused_before_rendering() {
+    let dir = scratch_dir("cli-ext");
+    let out = dir.join("out.jpg");
+    let scene = scenes_dir().join("minimal.ron");
+    let output = rtx(&["render", path_str(&scene), "-o", path_str(&out)]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(text(&output).contains(".png or .bmp"), "{}", text(&output));
+    assert!(!out.exists());
+}
+
+#[test]
+fn unwritable_output_exits_1_without_leftovers() {
+    let dir = scratch_dir("cli-unwritable");
+    let out = dir.join("missing-folder").join("out.png");
+    let scene = scenes_dir().join("minimal.ron");
+    let output = rtx(&[
+        "render",
+        path_str(&scene),
+        "-o",
+        path_str(&out),
+        "--width",
+        "8",
+        "--height",
+        "8",
+    ]);
+    assert_eq!(output.status.code(), Some(1), "{}", text(&output));
+    assert!(!out.exists());
+}
+
+#[test]
+fn missing_scene_file_exits_2() {
+    let output = rtx(&["check", "no/such/scene.ron"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(text(&output).contains("no/such/scene.ron"));
+}
+
+#[test]
+fn check_accepts_every_committed_scene() {
+    let mut checked = 0;
+    for entry in std::fs::read_dir(scenes_dir()).expect("scenes/") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_some_and(|e| e == "ron") {
+            let output = rtx(&["check", path_str(&path)]);
+            assert!(output.status.success(), "{}: {}", path.display(), text(&output));
+            assert!(
+                !String::from_utf8_lossy(&output.stderr).contains("warning"),
+                "{}",
+                text(&output)
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4);
+}
+
+#[test]
+fn mode_switches_change_what_is_traced() {
+    let dir = scratch_dir("cli-modes");
+    let out = dir.join("out.png");
+    let scene = scenes_dir().join("hyperboloid.ron");
+    let output = rtx(&[
+        "render",
+        path_str(&scene),
+        "-o",
+        path_str(&out),
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "--disable",
+        "shadow",
+        "--disable",
+        "reflection",
+    ]);
+    assert!(output.status.success(), "{}", text(&output));
+    let summary = text(&output);
+    assert!(
+        summary.contains(" 0 shadow") && summary.contains(" 0 reflection"),
+        "{summary}"
+    );
+    let bad = rtx(&[
+        "render",
+        path_str(&scene),
+        "-o",
+        path_str(&out),
+        "--enable",
+        "bogus",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(text(&bad).contains("unknown mode flag"));
+}
+
+#[test]
+fn quiet_prints_nothing_on_success() {
+    let dir = scratch_dir("cli-quiet");
+    let out = dir.join("out.bmp");
+    let scene = scenes_dir().join("minimal.ron");
+    let output = rtx(&[
+        "render",
+        path_str(&scene),
+        "-o",
+        path_str(&out),
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "--quiet",
+    ]);
+    assert!(output.status.success());
+    assert!(
+        output.stdout.is_empty() && output.stderr.is_empty(),
+        "{}",
+        text(&output)
+    );
+}

@@ -1,0 +1,39 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use rtx::render::{Framebuffer, RenderOptions, RenderStats, render};
+use rtx::scene::{LoadedScene, Scene, SceneOverrides, load_scene_text};
+
+/// Loads scene text that must be valid.
+pub fn load(text: &str) -> LoadedScene {
+    match load_scene_text(text, "test.ron", &SceneOverrides::default()) {
+        Ok(loaded) => loaded,
+        Err(error) => panic!("scene should load:\n{error}"),
+    }
+}
+
+pub fn render_with_threads(scene: &Scene, threads: usize) -> (Framebuffer, RenderStats) {
+    render(
+        scene,
+        &RenderOptions {
+            threads: Some(threads),
+        },
+        &|| {},
+    )
+    .expect("render")
+}
+
+/// A fresh, empty directory for one test's files.
+pub fn scratch_dir(test: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create scratch dir");
+    dir
+}
+
+/// The repository's `scenes/` folder.
+pub fn scenes_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
