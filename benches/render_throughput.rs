@@ -11,7 +11,10 @@ use rtx::render::{RenderOptions, render};
 use rtx::scene::{SceneOverrides, load_scene_file};
 
 fn main() {
-    let arguments: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let arguments: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     let scene_path = arguments
         .first()
         .map(PathBuf::from)
@@ -32,13 +35,18 @@ fn main() {
         }
     };
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
-    println!("scene {} at {width}x{height}, median of {runs} runs", scene_path.display());
+    println!(
+        "scene {} at {width}x{height}, median of {runs} runs",
+        scene_path.display()
+    );
     let mut thread_counts = vec![1];
     if cores > 1 {
         thread_counts.push(cores);
     }
     for threads in thread_counts {
-        let options = RenderOptions { threads: Some(threads) };
+        let options = RenderOptions {
+            threads: Some(threads),
+        };
         let _warm_up = render(&scene, &options, &|| {});
         let mut samples: Vec<(f64, u64)> = (0..runs)
             .map(|_| {
