@@ -46,6 +46,7 @@ fn main() {
     for threads in thread_counts {
         let options = RenderOptions {
             threads: Some(threads),
+            ..RenderOptions::default()
         };
         let _warm_up = render(&scene, &options, &|| {});
         let mut samples: Vec<(f64, u64)> = (0..runs)

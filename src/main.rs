@@ -12,7 +12,8 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use rtx::output::{OutputError, OutputFormat, write_image_atomically};
-use rtx::render::{RenderOptions, RenderStats, render};
+use rtx::render::{PixelRect, RenderError, RenderOptions, RenderStats, render};
+use rtx::sampling::SamplerKind;
 use rtx::scene::description::ModeFlag;
 use rtx::scene::{LoadedScene, SceneError, SceneOverrides, load_scene_file};
 
@@ -63,9 +64,50 @@ struct RenderArgs {
     /// Turn a mode flag off (repeatable), e.g. --disable shadow.
     #[arg(long, value_name = "FLAG", value_parser = parse_mode_flag)]
     disable: Vec<ModeFlag>,
+    /// Samples per pixel, overriding any SSAA flag (a square N stratifies
+    /// on an sqrt(N) x sqrt(N) grid; other N use N-rooks sampling).
+    #[arg(long, value_name = "N")]
+    spp: Option<u32>,
+    /// Pixel sampler: stratified (the report's) or sobol (Owen-scrambled).
+    #[arg(long, value_parser = parse_sampler)]
+    sampler: Option<SamplerKind>,
+    /// Turn off the soft-shadow early exit (15 lit / 40 dark first rays).
+    #[arg(long)]
+    no_early_exit: bool,
+    /// Override render.seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Render only X,Y,WIDTH,HEIGHT of the image (same pixels as the full render).
+    #[arg(long, value_name = "X,Y,W,H", value_parser = parse_crop)]
+    crop: Option<PixelRect>,
     /// Print nothing but errors and warnings.
     #[arg(short, long)]
     quiet: bool,
+}
+
+fn parse_sampler(name: &str) -> Result<SamplerKind, String> {
+    match name.to_ascii_lowercase().as_str() {
+        "stratified" => Ok(SamplerKind::Stratified),
+        "sobol" => Ok(SamplerKind::Sobol),
+        _ => Err(format!(
+            "unknown sampler {name:?}; samplers are stratified, sobol"
+        )),
+    }
+}
+
+fn parse_crop(text: &str) -> Result<PixelRect, String> {
+    let parts: Vec<Result<u32, _>> = text.split(',').map(|p| p.trim().parse::<u32>()).collect();
+    match parts.as_slice() {
+        [Ok(x), Ok(y), Ok(width), Ok(height)] => Ok(PixelRect {
+            x: *x,
+            y: *y,
+            width: *width,
+            height: *height,
+        }),
+        _ => Err(format!(
+            "expected X,Y,WIDTH,HEIGHT as four whole numbers, got {text:?}"
+        )),
+    }
 }
 
 fn parse_mode_flag(name: &str) -> Result<ModeFlag, String> {
@@ -97,6 +139,9 @@ fn exit_status(error: &anyhow::Error) -> u8 {
             return 2;
         }
         if let Some(OutputError::UnsupportedExtension { .. }) = cause.downcast_ref::<OutputError>() {
+            return 2;
+        }
+        if let Some(RenderError::CropOutsideImage { .. }) = cause.downcast_ref::<RenderError>() {
             return 2;
         }
     }
@@ -134,6 +179,10 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         reflection_depth: args.reflection_depth,
         enable: args.enable,
         disable: args.disable,
+        samples_per_pixel: args.spp,
+        sampler: args.sampler,
+        early_exit: args.no_early_exit.then_some(false),
+        seed: args.seed,
     };
     let loaded = load_scene_file(&args.scene, &overrides)?;
     print_warnings(&loaded);
@@ -151,6 +200,7 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     };
     let options = RenderOptions {
         threads: args.threads.map(|t| t as usize),
+        crop: args.crop,
     };
     let (framebuffer, stats) = render(scene, &options, &|| progress.inc(1)).context("render failed")?;
     progress.finish_and_clear();
@@ -184,6 +234,13 @@ fn summary_line(output: &Path, width: u32, height: u32, stats: &RenderStats) -> 
         stats.threads,
         if stats.threads == 1 { "" } else { "s" },
     );
+    match stats.noise_rms {
+        Some(noise) => line.push_str(&format!(
+            "; {} spp, noise (RMS standard error) {noise:.5}",
+            stats.samples_per_pixel
+        )),
+        None => line.push_str("; 1 spp, noise n/a (needs 2+ samples per pixel)"),
+    }
     if c.non_finite_samples > 0 {
         line.push_str(&format!(
             "; {} non-finite samples replaced by black",

@@ -1,15 +1,19 @@
-//! The render loop: every pixel of the image, in parallel rows.
+//! The render loop: every pixel of the image (or of a crop of it), in
+//! parallel rows.
 //!
-//! Pixels are independent and each is computed by one thread in a fixed
-//! order, so the image is the same bytes for any thread count. Each rayon task
-//! owns its [`TraceScratch`] and [`RayCounts`]; nothing is shared or locked
-//! while tracing, and the counts are summed once per row.
+//! Pixels are independent, each is computed by one thread in a fixed order,
+//! and every random number is keyed by the pixel's position in the full
+//! image, so the result is the same bytes for any thread count and any crop.
+//! Each rayon task owns its [`TraceScratch`]; nothing is shared or locked
+//! while tracing. Per-row statistics are collected in row order and summed
+//! sequentially, so even the floating-point noise estimate is reproducible.
 
 use std::time::Instant;
 
 use rayon::prelude::*;
 
 use crate::color::{Color, encode_srgb8};
+use crate::sampling::{SampleKey, pixel_sample};
 use crate::scene::Scene;
 use crate::tracer::{RayCounts, TraceScratch, trace_camera_ray};
 
@@ -35,11 +39,23 @@ impl Framebuffer {
     }
 }
 
+/// A rectangle of pixels of the full image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PixelRect {
+    pub x: u32,
+    pub y: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RenderOptions {
     /// Worker threads; `None` uses every core with `Multithread` on and one
     /// thread without.
     pub threads: Option<usize>,
+    /// Render only this part of the image; its pixels equal the same pixels
+    /// of the full render.
+    pub crop: Option<PixelRect>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,6 +63,11 @@ pub struct RenderStats {
     pub counts: RayCounts,
     pub seconds: f64,
     pub threads: usize,
+    pub samples_per_pixel: u32,
+    /// Root mean square over pixels and channels of each pixel's standard
+    /// error (sample standard deviation / sqrt(spp)), in linear units;
+    /// `None` with one sample per pixel.
+    pub noise_rms: Option<f64>,
 }
 
 impl RenderStats {
@@ -63,6 +84,15 @@ impl RenderStats {
 pub enum RenderError {
     #[error("cannot start {threads} render threads: {message}")]
     ThreadPool { threads: usize, message: String },
+    #[error(
+        "crop {}x{} at ({}, {}) does not fit in the {image_width}x{image_height} image; give X,Y,WIDTH,HEIGHT inside it",
+        crop.width, crop.height, crop.x, crop.y
+    )]
+    CropOutsideImage {
+        crop: PixelRect,
+        image_width: u32,
+        image_height: u32,
+    },
 }
 
 /// Renders the scene; `on_row_done` is called once per finished row, from
@@ -72,6 +102,24 @@ pub fn render(
     options: &RenderOptions,
     on_row_done: &(dyn Fn() + Sync),
 ) -> Result<(Framebuffer, RenderStats), RenderError> {
+    let (image_width, image_height) = (scene.camera.width, scene.camera.height);
+    let area = options.crop.unwrap_or(PixelRect {
+        x: 0,
+        y: 0,
+        width: image_width,
+        height: image_height,
+    });
+    let fits = area.width > 0
+        && area.height > 0
+        && u64::from(area.x) + u64::from(area.width) <= u64::from(image_width)
+        && u64::from(area.y) + u64::from(area.height) <= u64::from(image_height);
+    if !fits {
+        return Err(RenderError::CropOutsideImage {
+            crop: area,
+            image_width,
+            image_height,
+        });
+    }
     let threads = options.threads.unwrap_or_else(|| {
         if scene.mode.multithread {
             std::thread::available_parallelism().map_or(1, usize::from)
@@ -86,56 +134,97 @@ pub fn render(
             threads,
             message: error.to_string(),
         })?;
-    let (width, height) = (scene.camera.width, scene.camera.height);
-    let mut pixels = vec![Color::ZERO; width as usize * height as usize];
+    let mut pixels = vec![Color::ZERO; area.width as usize * area.height as usize];
     let started = Instant::now();
-    let counts = pool.install(|| {
+    let rows: Vec<RowStats> = pool.install(|| {
         pixels
-            .par_chunks_mut(width as usize)
+            .par_chunks_mut(area.width as usize)
             .enumerate()
-            .map_init(TraceScratch::default, |scratch, (y, row)| {
-                let mut counts = RayCounts::default();
-                for (x, pixel) in row.iter_mut().enumerate() {
-                    *pixel = render_pixel(scene, x as u32, y as u32, scratch, &mut counts);
+            .map_init(TraceScratch::default, |scratch, (row, row_pixels)| {
+                let y = area.y + row as u32;
+                let mut stats = RowStats::default();
+                for (column, pixel) in row_pixels.iter_mut().enumerate() {
+                    let x = area.x + column as u32;
+                    *pixel = render_pixel(scene, x, y, scratch, &mut stats);
                 }
                 on_row_done();
-                counts
+                stats
             })
-            .reduce(RayCounts::default, |mut a, b| {
-                a += b;
-                a
-            })
+            .collect()
     });
+    let seconds = started.elapsed().as_secs_f64();
+    let mut counts = RayCounts::default();
+    let mut squared_error_sum = 0.0;
+    for row in &rows {
+        counts += row.counts;
+        squared_error_sum += row.squared_standard_error;
+    }
+    let samples_per_pixel = scene.sampling.samples_per_pixel;
+    let noise_rms = (samples_per_pixel > 1).then(|| (squared_error_sum / (3.0 * pixels.len() as f64)).sqrt());
     let stats = RenderStats {
         counts,
-        seconds: started.elapsed().as_secs_f64(),
+        seconds,
         threads,
+        samples_per_pixel,
+        noise_rms,
     };
     Ok((
         Framebuffer {
-            width,
-            height,
+            width: area.width,
+            height: area.height,
             pixels,
         },
         stats,
     ))
 }
 
-/// One pixel: a camera ray through its centre; a non-finite result is
-/// counted and replaced by black.
+/// What one row contributes to the render statistics.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RowStats {
+    pub counts: RayCounts,
+    /// Sum over the row's pixels and channels of the squared standard error.
+    pub squared_standard_error: f64,
+}
+
+/// One pixel: the box-filtered mean of its samples, with its sample
+/// variance folded into `stats`. A non-finite sample is counted and taken as
+/// black.
 pub fn render_pixel(
     scene: &Scene,
     x: u32,
     y: u32,
     scratch: &mut TraceScratch,
-    counts: &mut RayCounts,
+    stats: &mut RowStats,
 ) -> Color {
-    let ray = scene.camera.primary_ray(x as f64 + 0.5, y as f64 + 0.5);
-    let color = trace_camera_ray(scene, ray, scratch, counts);
-    if color.is_finite() {
-        color
-    } else {
-        counts.non_finite_samples += 1;
-        Color::ZERO
+    let count = scene.sampling.samples_per_pixel.max(1);
+    let mut mean = Color::ZERO;
+    let mut squared_deviations = Color::ZERO;
+    for sample in 0..count {
+        let key = SampleKey {
+            seed: scene.seed,
+            x,
+            y,
+            sample,
+        };
+        let offset = pixel_sample(scene.sampling.sampler, &key, count);
+        let ray = scene
+            .camera
+            .primary_ray(f64::from(x) + offset.x, f64::from(y) + offset.y);
+        let mut color = trace_camera_ray(scene, ray, &key, scratch, &mut stats.counts);
+        if !color.is_finite() {
+            stats.counts.non_finite_samples += 1;
+            color = Color::ZERO;
+        }
+        // Welford's running mean and sum of squared deviations.
+        let n = f64::from(sample + 1);
+        let delta = color - mean;
+        mean += delta / n;
+        squared_deviations += delta * (color - mean);
     }
+    if count > 1 {
+        let n = f64::from(count);
+        let variance_of_mean = squared_deviations / ((n - 1.0) * n);
+        stats.squared_standard_error += variance_of_mean.element_sum();
+    }
+    mean
 }

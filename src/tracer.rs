@@ -15,9 +15,14 @@
 use glam::DVec3;
 
 use crate::color::Color;
+use crate::light::Light;
 use crate::material::{Material, fresnel_dielectric, refracted_cosine};
-use crate::ray::Ray;
+use crate::ray::{Ray, SurfacePoint};
+use crate::sampling::{
+    FIRST_SHADING_DIMENSION, SampleKey, concentric_disc, orthonormal_basis, sobol_owen_2d,
+};
 use crate::scene::{Scene, SurfaceHit};
+use crate::visibility::estimate_visibility;
 
 /// Weight below which a secondary branch is not traced: 1/16 of one 8-bit
 /// step at full brightness.
@@ -30,6 +35,10 @@ pub struct RayCounts {
     pub shadow: u64,
     pub reflection: u64,
     pub refraction: u64,
+    /// Light visibility estimates (shading point and light pairs that cast
+    /// shadow rays); `shadow / light_queries` is the mean number of shadow
+    /// rays per shading point and light.
+    pub light_queries: u64,
     /// Pixel samples that came out NaN or infinite and were replaced by
     /// black. Zero on every committed scene; non-zero means a bug.
     pub non_finite_samples: u64,
@@ -47,6 +56,7 @@ impl std::ops::AddAssign for RayCounts {
         self.shadow += other.shadow;
         self.reflection += other.reflection;
         self.refraction += other.refraction;
+        self.light_queries += other.light_queries;
         self.non_finite_samples += other.non_finite_samples;
     }
 }
@@ -77,13 +87,16 @@ pub struct TraceScratch {
     pending: Vec<PendingRay>,
 }
 
-/// The colour along a camera ray, with every ray it causes counted.
+/// The colour along a camera ray, with every ray it causes counted. `key`
+/// identifies the pixel sample; every random choice derives from it.
 pub fn trace_camera_ray(
     scene: &Scene,
     ray: Ray,
+    key: &SampleKey,
     scratch: &mut TraceScratch,
     counts: &mut RayCounts,
 ) -> Color {
+    let mut next_dimension = FIRST_SHADING_DIMENSION;
     let pending = &mut scratch.pending;
     pending.clear();
     pending.push(PendingRay {
@@ -110,7 +123,11 @@ pub fn trace_camera_ray(
             current.weight * (-current.extinction * hit.distance).exp()
         };
         let material = scene.material_of(&hit);
-        total += weight * shade_direct(scene, &hit, &current.ray, material, counts);
+        let mut sampler = ShadowSampler {
+            key,
+            next_dimension: &mut next_dimension,
+        };
+        total += weight * shade_direct(scene, &hit, &current.ray, material, &mut sampler, counts);
         if current.depth < scene.reflection_depth {
             spawn_secondary_rays(scene, &hit, &current, weight, material, pending);
         }
@@ -141,6 +158,7 @@ fn shade_direct(
     hit: &SurfaceHit,
     ray: &Ray,
     material: &Material,
+    sampler: &mut ShadowSampler,
     counts: &mut RayCounts,
 ) -> Color {
     let point = &hit.point;
@@ -162,13 +180,15 @@ fn shade_direct(
         if emission == 0.0 {
             continue;
         }
-        if scene.mode.shadow {
-            counts.shadow += 1;
-            let (shadow_ray, _) = point.spawn_ray_towards(light.position);
-            if scene.occluded(&shadow_ray) {
+        let visibility = if scene.mode.shadow {
+            let fraction = light_visibility(scene, point, light, light_direction, sampler, counts);
+            if fraction == 0.0 {
                 continue;
             }
-        }
+            fraction
+        } else {
+            1.0
+        };
         let mut response = material.diffuse * cos_light;
         if scene.mode.full_phong && material.specular != Color::ZERO {
             let mirrored = normal * (2.0 * cos_light) - light_direction;
@@ -177,9 +197,44 @@ fn shade_direct(
                 response += material.specular * cos_highlight.powf(material.shininess);
             }
         }
-        color += light.radiance * emission * response;
+        color += light.radiance * (emission * visibility) * response;
     }
     color
+}
+
+/// Hands out one random dimension per light visibility estimate.
+struct ShadowSampler<'a> {
+    key: &'a SampleKey,
+    next_dimension: &'a mut u32,
+}
+
+/// The fraction of `light` seen from `point`: one ray at its centre for
+/// hard shadows, or the soft-shadow estimate over its disc.
+fn light_visibility(
+    scene: &Scene,
+    point: &SurfacePoint,
+    light: &Light,
+    light_direction: DVec3,
+    sampler: &mut ShadowSampler,
+    counts: &mut RayCounts,
+) -> f64 {
+    counts.light_queries += 1;
+    let Some(ray_count) = scene.sampling.soft_shadow_rays else {
+        counts.shadow += 1;
+        let (shadow_ray, _) = point.spawn_ray_towards(light.position);
+        return if scene.occluded(&shadow_ray) { 0.0 } else { 1.0 };
+    };
+    let scramble = sampler.key.hash(*sampler.next_dimension) as u32;
+    *sampler.next_dimension += 1;
+    let (disc_u, disc_v) = orthonormal_basis(light_direction);
+    let estimate = estimate_visibility(ray_count, scene.sampling.early_exit, |index| {
+        let offset = concentric_disc(sobol_owen_2d(index, scramble)) * light.radius;
+        let target = light.position + disc_u * offset.x + disc_v * offset.y;
+        let (shadow_ray, _) = point.spawn_ray_towards(target);
+        scene.occluded(&shadow_ray)
+    });
+    counts.shadow += u64::from(estimate.rays_cast);
+    estimate.fraction
 }
 
 fn spawn_secondary_rays(

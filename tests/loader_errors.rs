@@ -229,17 +229,41 @@ fn all_errors_are_collected_not_just_the_first() {
 }
 
 #[test]
-fn sampling_modes_are_refused_until_supported_not_ignored() {
+fn conflicting_sampling_flags_are_rejected() {
     single_error(
-        "(render: (mode: [FullPhong, SSAA4]))",
+        "(render: (mode: [SSAA4, SSAA16]))",
         "render.mode[1]",
-        "not yet supported",
+        "conflicts with SSAA4",
     );
     single_error(
-        "(render: (mode: [SoftShadowLow]))",
-        "render.mode[0]",
-        "not yet supported",
+        "(render: (mode: [Shadow, SoftShadowLow, SoftShadowHigh]))",
+        "render.mode[2]",
+        "conflicts with SoftShadowLow",
     );
+}
+
+#[test]
+fn soft_shadows_without_shadows_are_rejected() {
+    single_error(
+        "(render: (mode: [FullPhong, SoftShadowLow]))",
+        "render.mode[1]",
+        "need the Shadow flag",
+    );
+}
+
+#[test]
+fn sampling_flags_set_the_ray_counts() {
+    let loaded = load_scene_text(
+        "(render: (mode: [Shadow, SSAA36, SoftShadowExtreme], sampler: Sobol, early_exit: false))",
+        "ok.ron",
+        &SceneOverrides::default(),
+    )
+    .expect("loads");
+    let sampling = loaded.scene.sampling;
+    assert_eq!(sampling.samples_per_pixel, 36);
+    assert_eq!(sampling.soft_shadow_rays, Some(500));
+    assert_eq!(sampling.sampler, rtx::sampling::SamplerKind::Sobol);
+    assert!(!sampling.early_exit);
 }
 
 #[test]

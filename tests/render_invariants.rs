@@ -76,9 +76,9 @@ fn four_hundred_mirror_bounces_are_all_traced_on_a_small_stack() {
         .stack_size(64 * 1024)
         .spawn(move || {
             let mut scratch = rtx::tracer::TraceScratch::default();
-            let mut counts = rtx::tracer::RayCounts::default();
-            let color = rtx::render::render_pixel(&scene, 0, 0, &mut scratch, &mut counts);
-            (color, counts)
+            let mut stats = rtx::render::RowStats::default();
+            let color = rtx::render::render_pixel(&scene, 0, 0, &mut scratch, &mut stats);
+            (color, stats.counts)
         })
         .expect("spawn");
     let (color, counts) = handle.join().expect("no stack overflow");

@@ -110,6 +110,27 @@ impl ModeFlag {
         }
     }
 
+    /// Samples per pixel for an anti-aliasing flag.
+    pub fn samples_per_pixel(self) -> Option<u32> {
+        match self {
+            ModeFlag::SSAA4 => Some(4),
+            ModeFlag::SSAA16 => Some(16),
+            ModeFlag::SSAA36 => Some(36),
+            ModeFlag::SSAA64 => Some(64),
+            _ => None,
+        }
+    }
+
+    /// Shadow rays per shading point and light for a soft-shadow flag.
+    pub fn soft_shadow_rays(self) -> Option<u32> {
+        match self {
+            ModeFlag::SoftShadowLow => Some(10),
+            ModeFlag::SoftShadowHigh => Some(50),
+            ModeFlag::SoftShadowExtreme => Some(500),
+            _ => None,
+        }
+    }
+
     /// Parses a name case-insensitively, ignoring `-` and `_`
     /// (`soft-shadow-low` and `SoftShadowLow` are the same flag).
     pub fn from_name(name: &str) -> Option<ModeFlag> {
@@ -141,8 +162,13 @@ pub struct RenderDescription {
     pub background: Triple,
     /// Global ambient light, multiplied by each material's `ambient`.
     pub ambient: Triple,
-    /// Seed for every random decision (sampling issues use it).
+    /// Seed for every random decision (pixel jitter, soft-shadow points).
     pub seed: u64,
+    /// Pixel sample pattern when supersampling.
+    pub sampler: crate::sampling::SamplerKind,
+    /// The report's soft-shadow early exit: stop after 15 unoccluded or 40
+    /// occluded first rays.
+    pub early_exit: bool,
 }
 
 impl Default for RenderDescription {
@@ -153,6 +179,8 @@ impl Default for RenderDescription {
             background: (0.0, 0.0, 0.0),
             ambient: (0.1, 0.1, 0.1),
             seed: 0,
+            sampler: crate::sampling::SamplerKind::Stratified,
+            early_exit: true,
         }
     }
 }

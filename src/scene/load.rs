@@ -14,11 +14,12 @@ use glam::DVec3;
 use super::description::*;
 use super::diagnostics::{Diagnostic, SceneError, Severity, closest_name};
 use super::source_map::{Location, SourceMap};
-use super::{Primitive, RenderMode, Scene, SceneElement};
+use super::{Primitive, RenderMode, SamplingSettings, Scene, SceneElement};
 use crate::camera::Camera;
 use crate::color::Color;
 use crate::light::{Light, LightKind, SpotCone};
 use crate::material::{DEFAULT_MATERIAL_NAME, Material, PRESET_NAMES};
+use crate::sampling::SamplerKind;
 use crate::shapes::{Disc, HyperboloidSurface, Plane, Rectangle, Shape, Sphere};
 use crate::transform::Transform;
 
@@ -26,6 +27,8 @@ use crate::transform::Transform;
 pub const MAX_IMAGE_SIDE: u32 = 16_384;
 /// Largest accepted image, in pixels (checked before anything is allocated).
 pub const MAX_IMAGE_PIXELS: u64 = 64 * 1024 * 1024;
+/// Most samples per pixel.
+pub const MAX_SAMPLES_PER_PIXEL: u32 = 4096;
 /// Largest accepted `reflection_depth`.
 pub const MAX_REFLECTION_DEPTH: u32 = 10_000;
 
@@ -37,6 +40,11 @@ pub struct SceneOverrides {
     pub reflection_depth: Option<u32>,
     pub enable: Vec<ModeFlag>,
     pub disable: Vec<ModeFlag>,
+    /// Samples per pixel, overriding any SSAA flag.
+    pub samples_per_pixel: Option<u32>,
+    pub sampler: Option<SamplerKind>,
+    pub early_exit: Option<bool>,
+    pub seed: Option<u64>,
 }
 
 /// A scene that passed validation, with the warnings found on the way.
@@ -184,7 +192,7 @@ impl Validator<'_> {
 
     fn scene(&mut self, description: &SceneDescription, overrides: &SceneOverrides) -> Option<Scene> {
         let camera = self.camera(&description.camera, overrides);
-        let (mode, reflection_depth) = self.mode(&description.render, overrides);
+        let (mode, sampling, reflection_depth) = self.mode(&description.render, overrides);
         let background = self.color("render.background", description.render.background);
         let ambient = self.color("render.ambient", description.render.ambient);
 
@@ -246,10 +254,11 @@ impl Validator<'_> {
         let scene = Scene {
             camera: camera?,
             mode,
+            sampling,
             reflection_depth,
             background,
             ambient,
-            seed: description.render.seed,
+            seed: overrides.seed.unwrap_or(description.render.seed),
             materials: materials.built,
             lights,
             primitives,
@@ -332,7 +341,11 @@ impl Validator<'_> {
         ok.then(|| Camera::new(eye, look_at, up, camera.fov, width, height))
     }
 
-    fn mode(&mut self, render: &RenderDescription, overrides: &SceneOverrides) -> (RenderMode, u32) {
+    fn mode(
+        &mut self,
+        render: &RenderDescription,
+        overrides: &SceneOverrides,
+    ) -> (RenderMode, SamplingSettings, u32) {
         let mut flags: Vec<(ModeFlag, String)> = render
             .mode
             .iter()
@@ -344,6 +357,13 @@ impl Validator<'_> {
         }
         flags.retain(|(flag, _)| !overrides.disable.contains(flag));
         let mut mode = RenderMode::default();
+        let mut sampling = SamplingSettings {
+            sampler: overrides.sampler.unwrap_or(render.sampler),
+            early_exit: overrides.early_exit.unwrap_or(render.early_exit),
+            ..SamplingSettings::default()
+        };
+        let mut antialiasing: Option<ModeFlag> = None;
+        let mut soft_shadow: Option<ModeFlag> = None;
         for (flag, path) in &flags {
             match flag {
                 ModeFlag::FullPhong => mode.full_phong = true,
@@ -351,19 +371,50 @@ impl Validator<'_> {
                 ModeFlag::Reflection => mode.reflection = true,
                 ModeFlag::Refraction => mode.refraction = true,
                 ModeFlag::Multithread => mode.multithread = true,
-                ModeFlag::SSAA4
-                | ModeFlag::SSAA16
-                | ModeFlag::SSAA36
-                | ModeFlag::SSAA64
-                | ModeFlag::SoftShadowLow
-                | ModeFlag::SoftShadowHigh
-                | ModeFlag::SoftShadowExtreme => self.error(
-                    path,
-                    format!(
-                        "mode {flag} is not yet supported by this version of rtx; remove it from render.mode"
-                    ),
-                ),
+                ModeFlag::SSAA4 | ModeFlag::SSAA16 | ModeFlag::SSAA36 | ModeFlag::SSAA64 => {
+                    match antialiasing {
+                        Some(previous) if previous != *flag => self.error(
+                            path,
+                            format!("{flag} conflicts with {previous}; keep one anti-aliasing flag"),
+                        ),
+                        _ => {
+                            antialiasing = Some(*flag);
+                            sampling.samples_per_pixel = flag.samples_per_pixel().unwrap_or(1);
+                        }
+                    }
+                }
+                ModeFlag::SoftShadowLow | ModeFlag::SoftShadowHigh | ModeFlag::SoftShadowExtreme => {
+                    match soft_shadow {
+                        Some(previous) if previous != *flag => self.error(
+                            path,
+                            format!("{flag} conflicts with {previous}; keep one soft-shadow flag"),
+                        ),
+                        _ => {
+                            soft_shadow = Some(*flag);
+                            sampling.soft_shadow_rays = flag.soft_shadow_rays();
+                        }
+                    }
+                }
             }
+        }
+        if sampling.soft_shadow_rays.is_some() && !mode.shadow {
+            let path = flags
+                .iter()
+                .find(|(flag, _)| flag.soft_shadow_rays().is_some())
+                .map_or("render.mode".to_string(), |(_, path)| path.clone());
+            self.error(
+                &path,
+                "soft shadows need the Shadow flag; add Shadow to render.mode",
+            );
+        }
+        if let Some(spp) = overrides.samples_per_pixel {
+            if spp == 0 || spp > MAX_SAMPLES_PER_PIXEL {
+                self.error(
+                    "render.mode",
+                    format!("samples per pixel must be between 1 and {MAX_SAMPLES_PER_PIXEL}, got {spp} (from --spp)"),
+                );
+            }
+            sampling.samples_per_pixel = spp;
         }
         let depth = overrides.reflection_depth.unwrap_or(render.reflection_depth);
         if depth > MAX_REFLECTION_DEPTH {
@@ -372,7 +423,7 @@ impl Validator<'_> {
                 format!("must be at most {MAX_REFLECTION_DEPTH}, got {depth}"),
             );
         }
-        (mode, depth)
+        (mode, sampling, depth)
     }
 
     /// Resolves a material name to its index, building it on first use.

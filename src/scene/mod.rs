@@ -17,6 +17,7 @@ use crate::color::Color;
 use crate::light::Light;
 use crate::material::Material;
 use crate::ray::{Ray, SurfacePoint};
+use crate::sampling::SamplerKind;
 use crate::shapes::Shape;
 use crate::transform::Transform;
 use source_map::Location;
@@ -33,6 +34,29 @@ pub struct RenderMode {
     pub reflection: bool,
     pub refraction: bool,
     pub multithread: bool,
+}
+
+/// How many rays sample each pixel and each light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SamplingSettings {
+    /// Camera rays per pixel (1: through the centre, no anti-aliasing).
+    pub samples_per_pixel: u32,
+    pub sampler: SamplerKind,
+    /// Shadow rays per shading point and light; `None` for hard shadows.
+    pub soft_shadow_rays: Option<u32>,
+    /// The report's early exit for soft shadows.
+    pub early_exit: bool,
+}
+
+impl Default for SamplingSettings {
+    fn default() -> Self {
+        SamplingSettings {
+            samples_per_pixel: 1,
+            sampler: SamplerKind::Stratified,
+            soft_shadow_rays: None,
+            early_exit: true,
+        }
+    }
 }
 
 /// Where a scene element came from.
@@ -91,6 +115,7 @@ impl Primitive {
 pub struct Scene {
     pub camera: Camera,
     pub mode: RenderMode,
+    pub sampling: SamplingSettings,
     pub reflection_depth: u32,
     pub background: Color,
     pub ambient: Color,

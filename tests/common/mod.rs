@@ -19,6 +19,7 @@ pub fn render_with_threads(scene: &Scene, threads: usize) -> (Framebuffer, Rende
         scene,
         &RenderOptions {
             threads: Some(threads),
+            ..RenderOptions::default()
         },
         &|| {},
     )

@@ -1,0 +1,402 @@
+//! Deterministic sample patterns for pixels and light discs.
+//!
+//! Every random number is a pure function of (scene seed, pixel x, pixel y,
+//! sample index, dimension), computed by a counter-based hash. Nothing
+//! depends on thread scheduling, on which pixels a thread renders before, or
+//! on the version of an external RNG crate, so an image is the same bytes for
+//! any thread count and any crop of it.
+//!
+//! Two pixel samplers:
+//! - [`SamplerKind::Stratified`], the report's: a k x k grid of cells with one
+//!   jittered sample in each (for a non-square count N, "N-rooks": N rows and
+//!   N columns, one sample in each row and each column, columns shuffled).
+//! - [`SamplerKind::Sobol`]: the first two Sobol dimensions, a (0,2)-sequence,
+//!   with hash-based Owen scrambling (Burley 2020). Every power-of-two prefix
+//!   is a (0,m,2)-net, so any prefix of the samples is well spread.
+//!
+//! Soft shadows draw their disc points from the Owen-scrambled Sobol sequence
+//! too, so the report's early exit, which looks only at the first 15 or 40
+//! rays, sees points spread over the whole disc rather than one corner of it.
+
+use glam::{DVec2, DVec3};
+
+/// How pixel sample positions are chosen.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+pub enum SamplerKind {
+    /// Jittered k x k strata (N-rooks for a non-square count).
+    #[default]
+    Stratified,
+    /// Owen-scrambled Sobol (0,2)-sequence.
+    Sobol,
+}
+
+impl SamplerKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerKind::Stratified => "stratified",
+            SamplerKind::Sobol => "sobol",
+        }
+    }
+}
+
+/// Identifies one pixel sample; the root of all its random numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SampleKey {
+    pub seed: u64,
+    pub x: u32,
+    pub y: u32,
+    pub sample: u32,
+}
+
+/// Dimensions 0 and 1 of a sample position the pixel sample; later
+/// dimensions are handed out one per shading event.
+pub const FIRST_SHADING_DIMENSION: u32 = 2;
+
+/// A 64-bit finaliser with full avalanche (the SplitMix64 mixer).
+fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+impl SampleKey {
+    /// A 64-bit hash of this sample and `dimension`.
+    pub fn hash(&self, dimension: u32) -> u64 {
+        let mut h = mix64(self.seed ^ 0x9e37_79b9_7f4a_7c15);
+        h = mix64(h ^ (u64::from(self.x) | (u64::from(self.y) << 32)));
+        h = mix64(h ^ u64::from(self.sample));
+        mix64(h ^ u64::from(dimension).wrapping_mul(0xd6e8_feb8_6659_fd93))
+    }
+
+    /// A uniform number in [0, 1) for `dimension`.
+    pub fn uniform(&self, dimension: u32) -> f64 {
+        unit_from_bits(self.hash(dimension))
+    }
+
+    /// The same pixel at another sample index.
+    fn with_sample(&self, sample: u32) -> SampleKey {
+        SampleKey { sample, ..*self }
+    }
+}
+
+/// The top 53 bits of `bits` as a number in [0, 1).
+fn unit_from_bits(bits: u64) -> f64 {
+    (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// A 32-bit value as a number in [0, 1).
+fn unit_from_u32(bits: u32) -> f64 {
+    f64::from(bits) * (1.0 / 4_294_967_296.0)
+}
+
+/// The position of sample `key.sample` of `count` inside its pixel, in
+/// [0, 1)^2. A single sample sits at the pixel centre (no anti-aliasing).
+pub fn pixel_sample(kind: SamplerKind, key: &SampleKey, count: u32) -> DVec2 {
+    if count <= 1 {
+        return DVec2::splat(0.5);
+    }
+    match kind {
+        SamplerKind::Stratified => stratified_sample(key, count),
+        SamplerKind::Sobol => {
+            let pixel_seed = key.with_sample(u32::MAX).hash(0);
+            let index = owen_scramble(key.sample, pixel_seed as u32);
+            sobol_owen_2d(index, (pixel_seed >> 32) as u32)
+        }
+    }
+}
+
+/// One jittered sample in cell `sample` of a k x k grid when `count = k^2`,
+/// otherwise N-rooks: row `sample`, column given by a shuffle of the rows.
+pub fn stratified_sample(key: &SampleKey, count: u32) -> DVec2 {
+    let jitter = DVec2::new(key.uniform(0), key.uniform(1));
+    let side = integer_sqrt(count);
+    if side * side == count {
+        let cell = DVec2::new(f64::from(key.sample % side), f64::from(key.sample / side));
+        (cell + jitter) / f64::from(side)
+    } else {
+        let shuffle_seed = key.with_sample(u32::MAX).hash(0) as u32;
+        let column = permute(key.sample, count, shuffle_seed);
+        DVec2::new(
+            (f64::from(column) + jitter.x) / f64::from(count),
+            (f64::from(key.sample) + jitter.y) / f64::from(count),
+        )
+    }
+}
+
+/// The largest `r` with `r * r <= n`.
+pub fn integer_sqrt(n: u32) -> u32 {
+    let mut r = f64::from(n).sqrt() as u32;
+    while r * r > n {
+        r -= 1;
+    }
+    while (r + 1) * (r + 1) <= n {
+        r += 1;
+    }
+    r
+}
+
+/// Element `index` of a pseudo-random permutation of `0..length` selected
+/// by `seed` (Kensler, "Correlated Multi-Jittered Sampling", 2013): a
+/// bijective hash on the next power of two, cycle-walked into range.
+pub fn permute(index: u32, length: u32, seed: u32) -> u32 {
+    debug_assert!(index < length);
+    let mut mask = length.saturating_sub(1);
+    mask |= mask >> 1;
+    mask |= mask >> 2;
+    mask |= mask >> 4;
+    mask |= mask >> 8;
+    mask |= mask >> 16;
+    let mut i = index;
+    loop {
+        i ^= seed;
+        i = i.wrapping_mul(0xe170_893d);
+        i ^= seed >> 16;
+        i ^= (i & mask) >> 4;
+        i ^= seed >> 8;
+        i = i.wrapping_mul(0x0929_eb3f);
+        i ^= seed >> 23;
+        i ^= (i & mask) >> 1;
+        i = i.wrapping_mul(1 | seed >> 27);
+        i = i.wrapping_mul(0x6935_fa69);
+        i ^= (i & mask) >> 11;
+        i = i.wrapping_mul(0x74dc_b303);
+        i ^= (i & mask) >> 2;
+        i = i.wrapping_mul(0x9e50_1cc3);
+        i ^= (i & mask) >> 2;
+        i = i.wrapping_mul(0xc860_a3df);
+        i &= mask;
+        i ^= i >> 5;
+        if i < length {
+            return i.wrapping_add(seed) % length;
+        }
+    }
+}
+
+/// Sobol dimension 0 (van der Corput) as a 32-bit fraction.
+fn sobol_dimension_0(index: u32) -> u32 {
+    index.reverse_bits()
+}
+
+/// Sobol dimension 1 as a 32-bit fraction: direction numbers
+/// `v[0] = 2^31`, `v[i] = v[i-1] ^ (v[i-1] >> 1)`.
+fn sobol_dimension_1(mut index: u32) -> u32 {
+    let mut result = 0u32;
+    let mut direction = 1u32 << 31;
+    while index != 0 {
+        if index & 1 != 0 {
+            result ^= direction;
+        }
+        index >>= 1;
+        direction ^= direction >> 1;
+    }
+    result
+}
+
+/// Laine-Karras style hash that is a nested uniform scramble when applied to
+/// bit-reversed values.
+fn laine_karras_permutation(mut x: u32, seed: u32) -> u32 {
+    x = x.wrapping_add(seed);
+    x ^= x.wrapping_mul(0x6c50_b47c);
+    x ^= x.wrapping_mul(0xb82f_1e52);
+    x ^= x.wrapping_mul(0xc7af_e638);
+    x ^= x.wrapping_mul(0x8d22_f6e6);
+    x
+}
+
+/// Owen scrambling of a 32-bit fraction (Burley, "Practical Hash-based Owen
+/// Scrambling", JCGT 2020).
+pub fn owen_scramble(x: u32, seed: u32) -> u32 {
+    laine_karras_permutation(x.reverse_bits(), seed).reverse_bits()
+}
+
+/// Point `index` of the Owen-scrambled 2-D Sobol sequence, in [0, 1)^2.
+pub fn sobol_owen_2d(index: u32, seed: u32) -> DVec2 {
+    let seed_x = mix64(u64::from(seed)) as u32;
+    let seed_y = (mix64(u64::from(seed) ^ 0x5851_f42d_4c95_7f2d) >> 32) as u32;
+    DVec2::new(
+        unit_from_u32(owen_scramble(sobol_dimension_0(index), seed_x)),
+        unit_from_u32(owen_scramble(sobol_dimension_1(index), seed_y)),
+    )
+}
+
+/// Area-preserving map from the unit square to the unit disc (Shirley and
+/// Chiu's concentric mapping): strata of the square stay compact on the disc.
+pub fn concentric_disc(u: DVec2) -> DVec2 {
+    let offset = u * 2.0 - DVec2::ONE;
+    if offset == DVec2::ZERO {
+        return DVec2::ZERO;
+    }
+    let (radius, angle) = if offset.x.abs() > offset.y.abs() {
+        (offset.x, std::f64::consts::FRAC_PI_4 * (offset.y / offset.x))
+    } else {
+        (
+            offset.y,
+            std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4 * (offset.x / offset.y),
+        )
+    };
+    DVec2::new(angle.cos(), angle.sin()) * radius
+}
+
+/// Two unit vectors completing `normal` to an orthonormal basis (Duff et
+/// al., "Building an Orthonormal Basis, Revisited", 2017).
+pub fn orthonormal_basis(normal: DVec3) -> (DVec3, DVec3) {
+    let sign = 1f64.copysign(normal.z);
+    let a = -1.0 / (sign + normal.z);
+    let b = normal.x * normal.y * a;
+    (
+        DVec3::new(1.0 + sign * normal.x * normal.x * a, sign * b, -sign * normal.x),
+        DVec3::new(b, sign + normal.y * normal.y * a, -normal.y),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn key(sample: u32) -> SampleKey {
+        SampleKey {
+            seed: 7,
+            x: 12,
+            y: 34,
+            sample,
+        }
+    }
+
+    #[test]
+    fn each_stratum_holds_exactly_one_sample() {
+        for side in [2u32, 4, 6, 8] {
+            let count = side * side;
+            let mut cells = vec![0u32; count as usize];
+            for s in 0..count {
+                let p = pixel_sample(SamplerKind::Stratified, &key(s), count);
+                assert!(p.x >= 0.0 && p.x < 1.0 && p.y >= 0.0 && p.y < 1.0);
+                let cell = (p.y * f64::from(side)) as u32 * side + (p.x * f64::from(side)) as u32;
+                cells[cell as usize] += 1;
+            }
+            assert!(cells.iter().all(|&c| c == 1), "side {side}: {cells:?}");
+        }
+    }
+
+    #[test]
+    fn non_square_count_puts_one_sample_in_each_row_and_column() {
+        let count = 10;
+        let mut rows = vec![0; 10];
+        let mut columns = vec![0; 10];
+        for s in 0..count {
+            let p = pixel_sample(SamplerKind::Stratified, &key(s), count);
+            rows[(p.y * 10.0) as usize] += 1;
+            columns[(p.x * 10.0) as usize] += 1;
+        }
+        assert!(rows.iter().all(|&c| c == 1), "{rows:?}");
+        assert!(columns.iter().all(|&c| c == 1), "{columns:?}");
+    }
+
+    #[test]
+    fn permute_is_a_bijection_for_many_lengths() {
+        for length in [1u32, 2, 3, 10, 17, 36, 100] {
+            for seed in [0u32, 1, 0xdead_beef] {
+                let mut seen = vec![false; length as usize];
+                for i in 0..length {
+                    let p = permute(i, length, seed);
+                    assert!(!seen[p as usize], "length {length}: {p} twice");
+                    seen[p as usize] = true;
+                }
+            }
+        }
+    }
+
+    /// A (0,m,2)-net in base 2: every elementary interval of area 2^-m
+    /// (2^a by 2^(m-a) cells, for every a) holds exactly one point.
+    fn assert_is_zero_m_two_net(points: &[DVec2]) {
+        let m = points.len().trailing_zeros();
+        assert_eq!(1usize << m, points.len());
+        for a in 0..=m {
+            let (columns, rows) = (1usize << a, 1usize << (m - a));
+            let mut counts = vec![0u32; points.len()];
+            for p in points {
+                assert!(p.x >= 0.0 && p.x < 1.0 && p.y >= 0.0 && p.y < 1.0, "{p}");
+                let cell = (p.y * rows as f64) as usize * columns + (p.x * columns as f64) as usize;
+                counts[cell] += 1;
+            }
+            assert!(
+                counts.iter().all(|&c| c == 1),
+                "{columns}x{rows} intervals: {counts:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn scrambled_sobol_prefixes_are_nets() {
+        for seed in [0u32, 12345, 0xffff_ffff] {
+            for m in [2u32, 4, 6] {
+                let points: Vec<DVec2> = (0..1u32 << m).map(|i| sobol_owen_2d(i, seed)).collect();
+                assert_is_zero_m_two_net(&points);
+            }
+        }
+    }
+
+    #[test]
+    fn sobol_pixel_samples_form_a_net_after_the_index_shuffle() {
+        let points: Vec<DVec2> = (0..16)
+            .map(|s| pixel_sample(SamplerKind::Sobol, &key(s), 16))
+            .collect();
+        assert_is_zero_m_two_net(&points);
+    }
+
+    #[test]
+    fn hash_depends_on_every_part_of_the_key() {
+        let base = key(3);
+        let h = base.hash(5);
+        assert_ne!(h, SampleKey { seed: 8, ..base }.hash(5));
+        assert_ne!(h, SampleKey { x: 13, ..base }.hash(5));
+        assert_ne!(h, SampleKey { y: 35, ..base }.hash(5));
+        assert_ne!(h, key(4).hash(5));
+        assert_ne!(h, base.hash(6));
+        assert_eq!(h, key(3).hash(5));
+    }
+
+    #[test]
+    fn uniform_numbers_have_the_right_mean() {
+        let n = 100_000;
+        let mean: f64 = (0..n).map(|i| key(i).uniform(0)).sum::<f64>() / f64::from(n);
+        // Standard error of the mean is 1/sqrt(12 n) ~ 0.0009; allow 5 sigma.
+        assert!((mean - 0.5).abs() < 0.0046, "{mean}");
+    }
+
+    #[test]
+    fn concentric_map_stays_in_the_disc_and_keeps_area() {
+        let n = 64;
+        let mut inner = 0;
+        for i in 0..n * n {
+            let u = DVec2::new(
+                (f64::from(i % n) + 0.5) / f64::from(n),
+                (f64::from(i / n) + 0.5) / f64::from(n),
+            );
+            let p = concentric_disc(u);
+            assert!(p.length() <= 1.0 + 1e-12);
+            if p.length() < 0.5f64.sqrt() {
+                inner += 1;
+            }
+        }
+        // Half the area lies within radius sqrt(1/2).
+        let fraction = f64::from(inner) / f64::from(n * n);
+        assert!((fraction - 0.5).abs() < 0.02, "{fraction}");
+    }
+
+    #[test]
+    fn basis_is_orthonormal_for_awkward_normals() {
+        for n in [
+            DVec3::Z,
+            -DVec3::Z,
+            DVec3::X,
+            DVec3::new(1.0, 2.0, -3.0).normalize(),
+            DVec3::new(0.0, 0.0, -1.0 + 1e-12).normalize(),
+        ] {
+            let (a, b) = orthonormal_basis(n);
+            for (u, v) in [(a, b), (a, n), (b, n)] {
+                assert!(u.dot(v).abs() < 1e-9);
+            }
+            assert!((a.length() - 1.0).abs() < 1e-9 && (b.length() - 1.0).abs() < 1e-9);
+        }
+    }
+}

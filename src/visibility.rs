@@ -1,0 +1,151 @@
+//! How much of a light a shading point sees: one hard shadow ray, or the
+//! report's soft shadows with their early exit.
+//!
+//! Soft shadows aim `N` rays (10, 50 or 500) at points of a disc of the
+//! light's radius, centred on the light and perpendicular to the
+//! point-to-light direction; the unoccluded fraction scales the light's
+//! diffuse and specular contribution. The points come from an Owen-scrambled
+//! Sobol sequence mapped area-preservingly onto the disc, so every prefix of
+//! the rays covers the whole disc.
+//!
+//! The early exit stops after the first 15 rays if all were unoccluded (the
+//! point is taken as fully lit) and after the first 40 if all were occluded
+//! (fully dark). It saves most rays away from penumbrae at the price of a
+//! bias inside them; `docs/convergence.md` measures both.
+
+/// Rays after which an all-unoccluded start ends the estimate as lit.
+pub const EARLY_EXIT_LIT_AFTER: u32 = 15;
+/// Rays after which an all-occluded start ends the estimate as dark.
+pub const EARLY_EXIT_DARK_AFTER: u32 = 40;
+
+/// A visibility estimate and the rays it cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VisibilityEstimate {
+    pub fraction: f64,
+    pub rays_cast: u32,
+}
+
+/// Estimates visibility from up to `ray_count` shadow rays, `occluded(i)`
+/// telling whether ray `i` is blocked.
+pub fn estimate_visibility(
+    ray_count: u32,
+    early_exit: bool,
+    mut occluded: impl FnMut(u32) -> bool,
+) -> VisibilityEstimate {
+    let mut unoccluded = 0u32;
+    for index in 0..ray_count {
+        if !occluded(index) {
+            unoccluded += 1;
+        }
+        let cast = index + 1;
+        if early_exit && cast < ray_count {
+            if cast == EARLY_EXIT_LIT_AFTER && unoccluded == cast {
+                return VisibilityEstimate {
+                    fraction: 1.0,
+                    rays_cast: cast,
+                };
+            }
+            if cast == EARLY_EXIT_DARK_AFTER && unoccluded == 0 {
+                return VisibilityEstimate {
+                    fraction: 0.0,
+                    rays_cast: cast,
+                };
+            }
+        }
+    }
+    VisibilityEstimate {
+        fraction: if ray_count == 0 {
+            1.0
+        } else {
+            f64::from(unoccluded) / f64::from(ray_count)
+        },
+        rays_cast: ray_count,
+    }
+}
+
+/// The expected error of the early-exit estimate for independent rays that
+/// each see the light with probability `v` (the closed form the tests check
+/// the implementation against):
+/// `v^15 (1 - v) (N - 15) / N - (1 - v)^40 v (N - 40) / N`.
+pub fn early_exit_bias(v: f64, ray_count: u32) -> f64 {
+    let n = f64::from(ray_count);
+    let lit = f64::from(EARLY_EXIT_LIT_AFTER);
+    let dark = f64::from(EARLY_EXIT_DARK_AFTER);
+    let lit_term = if n > lit {
+        v.powf(lit) * (1.0 - v) * (n - lit) / n
+    } else {
+        0.0
+    };
+    let dark_term = if n > dark {
+        (1.0 - v).powf(dark) * v * (n - dark) / n
+    } else {
+        0.0
+    };
+    lit_term - dark_term
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_clear_stops_after_fifteen() {
+        let e = estimate_visibility(50, true, |_| false);
+        assert_eq!(
+            e,
+            VisibilityEstimate {
+                fraction: 1.0,
+                rays_cast: 15
+            }
+        );
+    }
+
+    #[test]
+    fn all_blocked_stops_after_forty() {
+        let e = estimate_visibility(500, true, |_| true);
+        assert_eq!(
+            e,
+            VisibilityEstimate {
+                fraction: 0.0,
+                rays_cast: 40
+            }
+        );
+    }
+
+    #[test]
+    fn without_early_exit_every_ray_is_cast() {
+        let e = estimate_visibility(50, false, |_| false);
+        assert_eq!(
+            e,
+            VisibilityEstimate {
+                fraction: 1.0,
+                rays_cast: 50
+            }
+        );
+        let half = estimate_visibility(50, false, |i| i % 2 == 0);
+        assert_eq!(half.fraction, 0.5);
+    }
+
+    #[test]
+    fn ten_rays_are_too_few_for_either_exit() {
+        assert_eq!(estimate_visibility(10, true, |_| false).rays_cast, 10);
+        assert_eq!(estimate_visibility(10, true, |_| true).rays_cast, 10);
+    }
+
+    #[test]
+    fn mixed_start_runs_to_the_end() {
+        let e = estimate_visibility(50, true, |i| i == 3);
+        assert_eq!(e.rays_cast, 50);
+        assert_eq!(e.fraction, 49.0 / 50.0);
+    }
+
+    #[test]
+    fn bias_closed_form_peaks_near_fifteen_sixteenths_for_fifty_rays() {
+        let (best_v, best) = (1..1000)
+            .map(|i| f64::from(i) / 1000.0)
+            .map(|v| (v, early_exit_bias(v, 50)))
+            .fold((0.0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+        assert!((best_v - 15.0 / 16.0).abs() < 0.002, "{best_v}");
+        assert!((best - 0.0166).abs() < 0.0005, "{best}");
+    }
+}
