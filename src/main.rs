@@ -11,6 +11,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use rtx::convergence::{ConvergenceOptions, run_convergence};
 use rtx::output::{OutputError, OutputFormat, write_image_atomically};
 use rtx::render::{PixelRect, RenderError, RenderOptions, RenderStats, render};
 use rtx::sampling::SamplerKind;
@@ -32,6 +33,8 @@ struct Cli {
 enum Command {
     /// Render a scene to a .png or .bmp image.
     Render(RenderArgs),
+    /// Measure error against run time for anti-aliasing and soft shadows.
+    Converge(ConvergeArgs),
     /// Validate a scene without rendering it (exit 0 if valid, 2 if not).
     Check {
         /// Scene file (.ron).
@@ -85,6 +88,33 @@ struct RenderArgs {
     quiet: bool,
 }
 
+#[derive(clap::Args)]
+struct ConvergeArgs {
+    /// Scene file (.ron).
+    scene: PathBuf,
+    /// Folder for convergence.csv, convergence.md and convergence.png.
+    #[arg(long)]
+    out: PathBuf,
+    /// Override the image width (the sweep renders many times: keep it small).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Override the image height.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Samples per pixel of the reference.
+    #[arg(long, default_value_t = 256)]
+    reference_spp: u32,
+    /// Timed renders per setting (median reported; at least 3).
+    #[arg(long, default_value_t = 3)]
+    runs: usize,
+    /// Worker threads.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    threads: Option<u32>,
+    /// Print nothing but errors and warnings.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
 fn parse_sampler(name: &str) -> Result<SamplerKind, String> {
     match name.to_ascii_lowercase().as_str() {
         "stratified" => Ok(SamplerKind::Stratified),
@@ -121,6 +151,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(args),
+        Command::Converge(args) => run_converge(args),
         Command::Check { scene } => run_check(&scene),
     };
     match result {
@@ -216,6 +247,63 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
             "{}",
             summary_line(&args.output, framebuffer.width, framebuffer.height, &stats)
         );
+    }
+    Ok(())
+}
+
+fn run_converge(args: ConvergeArgs) -> anyhow::Result<()> {
+    let overrides = SceneOverrides {
+        width: args.width,
+        height: args.height,
+        ..SceneOverrides::default()
+    };
+    let loaded = load_scene_file(&args.scene, &overrides)?;
+    print_warnings(&loaded);
+    if args.reference_spp < 2 {
+        anyhow::bail!(SceneError::Invalid {
+            diagnostics: vec![rtx::scene::Diagnostic {
+                severity: rtx::scene::Severity::Error,
+                file: args.scene.display().to_string(),
+                path: String::new(),
+                location: None,
+                message: "--reference-spp must be at least 2".to_string(),
+            }],
+        });
+    }
+    let options = ConvergenceOptions {
+        reference_spp: args.reference_spp,
+        runs: args.runs,
+        threads: args.threads.map(|t| t as usize),
+    };
+    let bar = if !args.quiet && std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(1);
+        if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} renders  {elapsed} (eta {eta})")
+        {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let name = args
+        .scene
+        .file_stem()
+        .map_or_else(|| "scene".to_string(), |s| s.to_string_lossy().into_owned());
+    let report = run_convergence(&loaded.scene, &name, &options, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })
+    .context("convergence sweep failed")?;
+    bar.finish_and_clear();
+    let written = report.write(&args.out)?;
+    if !args.quiet {
+        for (method, slope) in report.slopes() {
+            let slope = slope.map_or("n/a".to_string(), |s| format!("{s:.2}"));
+            println!("{method}: slope of log RMSE against log seconds {slope}");
+        }
+        for path in written {
+            println!("wrote {}", path.display());
+        }
     }
     Ok(())
 }

@@ -201,3 +201,85 @@ fn quiet_prints_nothing_on_success() {
         text(&output)
     );
 }
+
+#[test]
+fn converge_writes_csv_markdown_and_plot_for_a_tiny_scene() {
+    let dir = scratch_dir("cli-converge");
+    let scene = scenes_dir().join("soft_shadow.ron");
+    let output = rtx(&[
+        "converge",
+        path_str(&scene),
+        "--out",
+        path_str(&dir),
+        "--width",
+        "24",
+        "--height",
+        "16",
+        "--reference-spp",
+        "8",
+        "--runs",
+        "3",
+    ]);
+    assert!(output.status.success(), "{}", text(&output));
+    let csv = std::fs::read_to_string(dir.join("convergence.csv")).expect("csv");
+    // Header, 2 samplers x 5 AA levels, 2 early-exit settings x 3 shadow levels.
+    assert_eq!(csv.lines().count(), 1 + 10 + 6, "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 13));
+    let md = std::fs::read_to_string(dir.join("convergence.md")).expect("md");
+    for section in [
+        "## References",
+        "## Fitted slopes",
+        "## Early exit",
+        "## Fastest setting",
+    ] {
+        assert!(md.contains(section), "missing {section}");
+    }
+    let plot = image::open(dir.join("convergence.png")).expect("png").to_rgb8();
+    assert!(plot.width() >= 640 && plot.height() >= 400);
+}
+
+#[test]
+fn spp_sampler_and_crop_flags_reach_the_render() {
+    let dir = scratch_dir("cli-sampling");
+    let out = dir.join("crop.png");
+    let scene = scenes_dir().join("soft_shadow.ron");
+    let output = rtx(&[
+        "render",
+        path_str(&scene),
+        "-o",
+        path_str(&out),
+        "--width",
+        "40",
+        "--height",
+        "30",
+        "--spp",
+        "4",
+        "--sampler",
+        "sobol",
+        "--crop",
+        "5,6,20,10",
+        "--no-early-exit",
+    ]);
+    assert!(output.status.success(), "{}", text(&output));
+    assert!(
+        text(&output).contains("4 spp, noise (RMS standard error)"),
+        "{}",
+        text(&output)
+    );
+    let image = image::open(&out).expect("png").to_rgb8();
+    assert_eq!(image.dimensions(), (20, 10));
+    let outside = rtx(&[
+        "render",
+        path_str(&scene),
+        "-o",
+        path_str(&out),
+        "--width",
+        "40",
+        "--height",
+        "30",
+        "--crop",
+        "30,0,20,10",
+    ]);
+    assert_eq!(outside.status.code(), Some(2), "{}", text(&outside));
+    assert!(text(&outside).contains("does not fit"));
+}
