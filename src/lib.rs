@@ -20,6 +20,7 @@ pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod shapes;
+pub mod texture;
 pub mod tracer;
 pub mod transform;
 pub mod visibility;

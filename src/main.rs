@@ -243,10 +243,15 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         &framebuffer.to_srgb8(),
     )?;
     if !args.quiet {
-        println!(
-            "{}",
-            summary_line(&args.output, framebuffer.width, framebuffer.height, &stats)
-        );
+        let mut line = summary_line(&args.output, framebuffer.width, framebuffer.height, &stats);
+        if !scene.images.is_empty() {
+            line.push_str(&format!(
+                "; textures: {} loaded, {:.1} KiB",
+                scene.images.len(),
+                scene.texture_memory_bytes() as f64 / 1024.0
+            ));
+        }
+        println!("{line}");
     }
     Ok(())
 }

@@ -24,6 +24,8 @@ pub struct Material {
     pub refractive_index: Option<f64>,
     pub absorption: Color,
     pub reflection_falloff: f64,
+    /// Base colour multiplying the ambient, diffuse and specular terms.
+    pub texture: Option<crate::texture::Texture>,
 }
 
 /// Defaults for a material that starts from no preset.
@@ -53,6 +55,7 @@ impl Material {
             refractive_index: None,
             absorption: Color::ZERO,
             reflection_falloff: DEFAULT_REFLECTION_FALLOFF,
+            texture: None,
         }
     }
 

@@ -80,7 +80,9 @@ impl ImageTexture {
         if rgb.width() == 0 || rgb.height() == 0 {
             return Err(TextureError::Empty);
         }
-        let to_linear: Vec<f32> = (0..=255u8).map(|v| srgb_to_linear(f64::from(v) / 255.0) as f32).collect();
+        let to_linear: Vec<f32> = (0..=255u8)
+            .map(|v| srgb_to_linear(f64::from(v) / 255.0) as f32)
+            .collect();
         let texels = rgb
             .pixels()
             .map(|p| {
@@ -135,9 +137,10 @@ impl ImageTexture {
                 let (x0, y0) = (x.floor(), y.floor());
                 let (fx, fy) = (x - x0, y - y0);
                 let (x0, y0) = (x0 as i64, y0 as i64);
-                let top = self.texel(x0, y0, wrap_u, wrap_v) * (1.0 - fx) + self.texel(x0 + 1, y0, wrap_u, wrap_v) * fx;
-                let bottom =
-                    self.texel(x0, y0 + 1, wrap_u, wrap_v) * (1.0 - fx) + self.texel(x0 + 1, y0 + 1, wrap_u, wrap_v) * fx;
+                let top = self.texel(x0, y0, wrap_u, wrap_v) * (1.0 - fx)
+                    + self.texel(x0 + 1, y0, wrap_u, wrap_v) * fx;
+                let bottom = self.texel(x0, y0 + 1, wrap_u, wrap_v) * (1.0 - fx)
+                    + self.texel(x0 + 1, y0 + 1, wrap_u, wrap_v) * fx;
                 top * (1.0 - fy) + bottom * fy
             }
         }
@@ -169,7 +172,10 @@ pub enum Pattern {
         wrap_v: WrapMode,
     },
     /// Squares of two colours, `scale` squares per unit of (u, v).
-    Checker { colors: [Color; 2], scale: f64 },
+    Checker {
+        colors: [Color; 2],
+        scale: f64,
+    },
     Solid(Color),
 }
 
@@ -234,16 +240,28 @@ mod tests {
     fn nearest_returns_the_containing_texel() {
         let t = tiny();
         let r = WrapMode::Repeat;
-        assert_eq!(t.sample(DVec2::new(0.25, 0.25), FilterMode::Nearest, r, r), Color::new(1.0, 0.0, 0.0));
-        assert_eq!(t.sample(DVec2::new(0.75, 0.75), FilterMode::Nearest, r, r), Color::ONE);
-        assert_eq!(t.sample(DVec2::new(1.25, 0.25), FilterMode::Nearest, r, r), Color::new(1.0, 0.0, 0.0));
+        assert_eq!(
+            t.sample(DVec2::new(0.25, 0.25), FilterMode::Nearest, r, r),
+            Color::new(1.0, 0.0, 0.0)
+        );
+        assert_eq!(
+            t.sample(DVec2::new(0.75, 0.75), FilterMode::Nearest, r, r),
+            Color::ONE
+        );
+        assert_eq!(
+            t.sample(DVec2::new(1.25, 0.25), FilterMode::Nearest, r, r),
+            Color::new(1.0, 0.0, 0.0)
+        );
     }
 
     #[test]
     fn bilinear_at_texel_centres_and_between_them() {
         let t = tiny();
         let c = WrapMode::Clamp;
-        assert_eq!(t.sample(DVec2::new(0.25, 0.25), FilterMode::Bilinear, c, c), Color::new(1.0, 0.0, 0.0));
+        assert_eq!(
+            t.sample(DVec2::new(0.25, 0.25), FilterMode::Bilinear, c, c),
+            Color::new(1.0, 0.0, 0.0)
+        );
         // The image centre is the mean of all four texels.
         let centre = t.sample(DVec2::new(0.5, 0.5), FilterMode::Bilinear, c, c);
         assert!((centre - Color::new(0.5, 0.5, 0.5)).length() < 1e-12, "{centre}");
@@ -268,7 +286,10 @@ mod tests {
         let (r, c) = (WrapMode::Repeat, WrapMode::Clamp);
         // u = 0 is halfway between the last column and the first when repeating.
         let repeated = t.sample(DVec2::new(0.0, 0.25), FilterMode::Bilinear, r, c);
-        assert!((repeated - Color::new(0.5, 0.5, 0.0)).length() < 1e-12, "{repeated}");
+        assert!(
+            (repeated - Color::new(0.5, 0.5, 0.0)).length() < 1e-12,
+            "{repeated}"
+        );
         let clamped = t.sample(DVec2::new(0.0, 0.25), FilterMode::Bilinear, c, c);
         assert_eq!(clamped, Color::new(1.0, 0.0, 0.0));
     }

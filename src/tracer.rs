@@ -127,7 +127,8 @@ pub fn trace_camera_ray(
             key,
             next_dimension: &mut next_dimension,
         };
-        total += weight * shade_direct(scene, &hit, &current.ray, material, &mut sampler, counts);
+        let local = shade_direct(scene, &hit, &current.ray, material, &mut sampler, counts);
+        total += weight * scene.base_color(&hit, material) * local;
         if current.depth < scene.reflection_depth {
             spawn_secondary_rays(scene, &hit, &current, weight, material, pending);
         }

@@ -7,7 +7,7 @@
 //! used.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
@@ -21,6 +21,7 @@ use crate::light::{Light, LightKind, SpotCone};
 use crate::material::{DEFAULT_MATERIAL_NAME, Material, PRESET_NAMES};
 use crate::sampling::SamplerKind;
 use crate::shapes::{Disc, HyperboloidSurface, Plane, Rectangle, Shape, Sphere};
+use crate::texture::{ImageTexture, Pattern, Texture};
 use crate::transform::Transform;
 
 /// Largest accepted image side, in pixels.
@@ -105,11 +106,16 @@ struct Validator<'a> {
     diagnostics: Vec<Diagnostic>,
 }
 
-/// Materials as objects reach them: built on first use, in first-use order.
+/// Materials as objects reach them: built on first use, in first-use order,
+/// with the image textures they need, each file decoded once.
 struct MaterialTable<'d> {
     defined: &'d BTreeMap<String, MaterialDescription>,
     built: Vec<Material>,
     index_by_name: BTreeMap<String, usize>,
+    /// Folder that relative texture paths start from.
+    base_directory: PathBuf,
+    images: Vec<ImageTexture>,
+    image_by_path: BTreeMap<PathBuf, usize>,
 }
 
 fn vector(t: Triple) -> DVec3 {
@@ -200,6 +206,12 @@ impl Validator<'_> {
             defined: &description.materials,
             built: Vec::new(),
             index_by_name: BTreeMap::new(),
+            base_directory: Path::new(self.file)
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_default(),
+            images: Vec::new(),
+            image_by_path: BTreeMap::new(),
         };
         for (name, material) in &description.materials {
             if let Some(preset) = &material.preset
@@ -229,12 +241,24 @@ impl Validator<'_> {
         }
 
         let used: BTreeSet<&String> = materials.index_by_name.keys().collect();
-        for name in description.materials.keys() {
+        for (name, material) in &description.materials {
             if !used.contains(name) {
                 self.warning(
                     &format!("materials.{name}"),
                     format!("material \"{name}\" is defined but no object uses it"),
                 );
+                if let Some(TextureDescription::Image(image)) = &material.texture {
+                    let path = materials.base_directory.join(&image.path);
+                    if !path.is_file() {
+                        self.warning(
+                            &format!("materials.{name}.texture.path"),
+                            format!(
+                                "texture {} of the unused material \"{name}\" does not exist (not loaded)",
+                                path.display()
+                            ),
+                        );
+                    }
+                }
             }
         }
 
@@ -260,6 +284,7 @@ impl Validator<'_> {
             ambient,
             seed: overrides.seed.unwrap_or(description.render.seed),
             materials: materials.built,
+            images: materials.images,
             lights,
             primitives,
             elements,
@@ -432,7 +457,7 @@ impl Validator<'_> {
             return *index;
         }
         let material = if let Some(description) = table.defined.get(name) {
-            self.build_material(name, description)
+            self.build_material(name, description, table)
         } else if let Some(preset) = Material::preset(name) {
             preset
         } else if name == DEFAULT_MATERIAL_NAME {
@@ -461,7 +486,7 @@ impl Validator<'_> {
         table.built.len() - 1
     }
 
-    fn build_material(&mut self, name: &str, d: &MaterialDescription) -> Material {
+    fn build_material(&mut self, name: &str, d: &MaterialDescription, table: &mut MaterialTable) -> Material {
         let path = format!("materials.{name}");
         let mut m = d
             .preset
@@ -514,7 +539,85 @@ impl Validator<'_> {
             m.reflection_falloff =
                 self.non_negative(&join(&path, "reflection_falloff"), falloff, "reflection_falloff");
         }
+        if let Some(texture) = &d.texture {
+            m.texture = self.texture(texture, &join(&path, "texture"), table);
+        }
         m
+    }
+
+    fn uv_transform(&mut self, path: &str, scale: (f64, f64), offset: (f64, f64), rotation: f64) -> Texture {
+        let scale_path = join(path, "uv_scale");
+        if self.finite(&scale_path, scale.0)
+            && self.finite(&scale_path, scale.1)
+            && (scale.0 == 0.0 || scale.1 == 0.0)
+        {
+            self.error(&scale_path, "uv_scale components must be non-zero");
+        }
+        let offset_path = join(path, "uv_offset");
+        let _ = self.finite(&offset_path, offset.0) && self.finite(&offset_path, offset.1);
+        let _ = self.finite(&join(path, "uv_rotation"), rotation);
+        let radians = rotation.to_radians();
+        Texture {
+            pattern: Pattern::Solid(Color::ONE),
+            scale: glam::DVec2::new(scale.0, scale.1),
+            rotation: glam::DVec2::new(radians.cos(), radians.sin()),
+            offset: glam::DVec2::new(offset.0, offset.1),
+        }
+    }
+
+    fn texture(
+        &mut self,
+        texture: &TextureDescription,
+        path: &str,
+        table: &mut MaterialTable,
+    ) -> Option<Texture> {
+        match texture {
+            TextureDescription::Solid(solid) => Some(Texture {
+                pattern: Pattern::Solid(self.color(&join(path, "color"), solid.color)),
+                ..self.uv_transform(path, (1.0, 1.0), (0.0, 0.0), 0.0)
+            }),
+            TextureDescription::Checker(checker) => {
+                let colors = [
+                    self.color(&join(path, "colors"), checker.colors.0),
+                    self.color(&join(path, "colors"), checker.colors.1),
+                ];
+                let scale = self.positive(&join(path, "scale"), checker.scale, "checker scale");
+                Some(Texture {
+                    pattern: Pattern::Checker { colors, scale },
+                    ..self.uv_transform(path, checker.uv_scale, checker.uv_offset, checker.uv_rotation)
+                })
+            }
+            TextureDescription::Image(image) => {
+                let file = table.base_directory.join(&image.path);
+                let key = std::fs::canonicalize(&file).unwrap_or_else(|_| file.clone());
+                let index = match table.image_by_path.get(&key) {
+                    Some(index) => *index,
+                    None => match ImageTexture::decode(&file) {
+                        Ok(decoded) => {
+                            table.images.push(decoded);
+                            table.image_by_path.insert(key, table.images.len() - 1);
+                            table.images.len() - 1
+                        }
+                        Err(reason) => {
+                            self.error(
+                                &join(path, "path"),
+                                format!("cannot use texture {}: {reason}", file.display()),
+                            );
+                            return None;
+                        }
+                    },
+                };
+                Some(Texture {
+                    pattern: Pattern::Image {
+                        image: index,
+                        filter: image.filter,
+                        wrap_u: image.wrap,
+                        wrap_v: image.wrap_v.unwrap_or(image.wrap),
+                    },
+                    ..self.uv_transform(path, image.uv_scale, image.uv_offset, image.uv_rotation)
+                })
+            }
+        }
     }
 
     fn light(&mut self, light: &LightDescription, path: &str) -> Option<Light> {

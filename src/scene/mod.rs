@@ -83,6 +83,8 @@ pub struct Primitive {
 pub struct SurfaceHit {
     pub distance: f64,
     pub point: SurfacePoint,
+    /// The hit in the primitive's object space (for texture mapping).
+    pub object_position: DVec3,
     pub primitive: usize,
 }
 
@@ -95,17 +97,22 @@ impl Primitive {
         }
     }
 
-    fn surface_point(&self, ray: &Ray, t: f64) -> SurfacePoint {
+    /// The world-space surface point and the object-space position.
+    fn surface_point(&self, ray: &Ray, t: f64) -> (SurfacePoint, DVec3) {
         match &self.transform {
-            None => self.shape.surface_point(ray, t),
+            None => {
+                let point = self.shape.surface_point(ray, t);
+                (point, point.position)
+            }
             Some(transform) => {
                 let local = self.shape.surface_point(&transform.ray_to_object(ray), t);
                 let position = transform.point_to_world(local.position);
-                SurfacePoint {
+                let world = SurfacePoint {
                     position,
                     normal: transform.normal_to_world(local.normal),
                     error_bound: transform.error_bound_to_world(local.error_bound, position),
-                }
+                };
+                (world, local.position)
             }
         }
     }
@@ -124,6 +131,9 @@ pub struct Scene {
     pub lights: Vec<Light>,
     pub primitives: Vec<Primitive>,
     pub elements: Vec<SceneElement>,
+    /// Decoded image textures, each file once, only those a used material
+    /// needs.
+    pub images: Vec<crate::texture::ImageTexture>,
 }
 
 impl Scene {
@@ -137,10 +147,14 @@ impl Scene {
                 winner = Some(index);
             }
         }
-        winner.map(|index| SurfaceHit {
-            distance: nearest.t_max,
-            point: self.primitives[index].surface_point(ray, nearest.t_max),
-            primitive: index,
+        winner.map(|index| {
+            let (point, object_position) = self.primitives[index].surface_point(ray, nearest.t_max);
+            SurfaceHit {
+                distance: nearest.t_max,
+                point,
+                object_position,
+                primitive: index,
+            }
         })
     }
 
@@ -149,6 +163,27 @@ impl Scene {
         self.primitives
             .iter()
             .any(|primitive| primitive.nearest_hit_distance(ray).is_some())
+    }
+
+    /// The texture colour at a hit, or white for an untextured material.
+    pub fn base_color(&self, hit: &SurfaceHit, material: &Material) -> Color {
+        match &material.texture {
+            None => Color::ONE,
+            Some(texture) => {
+                let uv = self.primitives[hit.primitive]
+                    .shape
+                    .texture_coordinates(hit.object_position);
+                texture.evaluate(uv, &self.images)
+            }
+        }
+    }
+
+    /// Bytes held by decoded textures.
+    pub fn texture_memory_bytes(&self) -> usize {
+        self.images
+            .iter()
+            .map(crate::texture::ImageTexture::memory_bytes)
+            .sum()
     }
 
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {

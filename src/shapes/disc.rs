@@ -26,6 +26,19 @@ impl Disc {
     }
 }
 
+impl Disc {
+    /// Polar: `u` is the angle around the normal (from the first tangent of
+    /// [`crate::sampling::orthonormal_basis`]) as a fraction of a turn, `v`
+    /// the distance from the centre over the radius (0 at the centre, 1 at
+    /// the rim). The image's top row meets at the centre.
+    pub fn texture_coordinates(&self, point: DVec3) -> glam::DVec2 {
+        let (tangent_u, tangent_v) = crate::sampling::orthonormal_basis(self.normal);
+        let offset = point - self.center;
+        let (x, y) = (offset.dot(tangent_u), offset.dot(tangent_v));
+        glam::DVec2::new(super::turn_fraction(x, y), (x.hypot(y) / self.radius).min(1.0))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -88,6 +88,17 @@ impl HyperboloidSurface {
     }
 }
 
+impl HyperboloidSurface {
+    /// `u` is the angle around the axis as for the sphere, `v` runs from 0
+    /// at `y_max` to 1 at `y_min`.
+    pub fn texture_coordinates(&self, point: DVec3) -> glam::DVec2 {
+        glam::DVec2::new(
+            super::turn_fraction(point.x, -point.z),
+            ((self.y_max - point.y) / (self.y_max - self.y_min)).clamp(0.0, 1.0),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -54,6 +54,18 @@ impl Shape {
         }
     }
 
+    /// Texture coordinates of an object-space point on the shape; see
+    /// `docs/scene-format.md` for each shape's mapping.
+    pub fn texture_coordinates(&self, point: glam::DVec3) -> glam::DVec2 {
+        match self {
+            Shape::Sphere(s) => s.texture_coordinates(point),
+            Shape::Plane(s) => s.texture_coordinates(point),
+            Shape::Rectangle(s) => s.texture_coordinates(point),
+            Shape::Disc(s) => s.texture_coordinates(point),
+            Shape::HyperboloidSurface(s) => s.texture_coordinates(point),
+        }
+    }
+
     /// Whether the shape bounds a volume on its own (only spheres do; the
     /// hyperboloid is closed by its caps as a compound).
     pub fn is_closed(&self) -> bool {
@@ -84,6 +96,14 @@ pub(crate) fn point_on_plane(ray: &Ray, t: f64, point: glam::DVec3, normal: glam
         normal,
         error_bound: crate::ray::position_error_bound(magnitude),
     }
+}
+
+/// The angle of `(x, -z)` around the y axis from +x as a fraction of a
+/// turn in [0, 1): increasing to the right seen from outside.
+pub(crate) fn turn_fraction(x: f64, minus_z: f64) -> f64 {
+    let turn = minus_z.atan2(x) / std::f64::consts::TAU;
+    let wrapped = turn.rem_euclid(1.0);
+    if wrapped >= 1.0 { 0.0 } else { wrapped }
 }
 
 #[cfg(test)]

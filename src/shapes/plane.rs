@@ -23,6 +23,16 @@ impl Plane {
     }
 }
 
+impl Plane {
+    /// Planar: scene units along the two tangents that complete the normal
+    /// (for a +y normal: u along +x, v along -z), from `point`.
+    pub fn texture_coordinates(&self, point: DVec3) -> glam::DVec2 {
+        let (tangent_u, tangent_v) = crate::sampling::orthonormal_basis(self.normal);
+        let offset = point - self.point;
+        glam::DVec2::new(offset.dot(tangent_u), offset.dot(tangent_v))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -48,6 +48,16 @@ impl Rectangle {
     }
 }
 
+impl Rectangle {
+    /// Planar over the rectangle: `u` from 0 to 1 along `edge_u`, `v` from
+    /// 0 at the `+edge_v` side to 1 at the `-edge_v` side, so an image
+    /// stands upright on a wall whose `edge_v` points up.
+    pub fn texture_coordinates(&self, point: DVec3) -> glam::DVec2 {
+        let offset = point - self.center;
+        glam::DVec2::new(self.dual_u.dot(offset) + 0.5, 0.5 - self.dual_v.dot(offset))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -46,6 +46,20 @@ impl Sphere {
     }
 }
 
+impl Sphere {
+    /// The report's mapping: `u` is the angle around +y from +x (a fraction
+    /// of a turn, increasing to the right seen from outside), `v` the angle
+    /// from the north pole (+y) over pi. At the poles `u` is undefined and
+    /// taken as 0: the whole top (bottom) row of an image meets there.
+    pub fn texture_coordinates(&self, point: DVec3) -> glam::DVec2 {
+        let d = (point - self.center) / self.radius;
+        glam::DVec2::new(
+            super::turn_fraction(d.x, -d.z),
+            crate::ray::safe_acos(d.y) / std::f64::consts::PI,
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
