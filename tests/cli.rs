@@ -283,3 +283,24 @@ fn spp_sampler_and_crop_flags_reach_the_render() {
     assert_eq!(outside.status.code(), Some(2), "{}", text(&outside));
     assert!(text(&outside).contains("does not fit"));
 }
+
+#[test]
+fn missing_texture_exits_2_and_writes_no_image() {
+    let dir = scratch_dir("cli-texture");
+    let scene = dir.join("textured.ron");
+    std::fs::write(
+        &scene,
+        "(materials: {\"m\": (texture: Image(path: \"nowhere.png\"))}, objects: [Sphere(material: \"m\")])",
+    )
+    .expect("write");
+    let out = dir.join("out.png");
+    let output = rtx(&["render", path_str(&scene), "-o", path_str(&out)]);
+    assert_eq!(output.status.code(), Some(2), "{}", text(&output));
+    assert!(
+        text(&output).contains("materials.m.texture.path"),
+        "{}",
+        text(&output)
+    );
+    assert!(text(&output).contains("nowhere.png"));
+    assert!(!out.exists());
+}

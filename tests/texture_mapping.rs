@@ -1,0 +1,214 @@
+//! Texture coordinates per shape, seams, textured renders, and every way a
+//! texture file can be wrong.
+
+mod common;
+
+use common::{load, render_with_threads, scratch_dir};
+use glam::{DVec2, DVec3};
+use rtx::color::Color;
+use rtx::ray::Ray;
+use rtx::scene::{SceneError, SceneOverrides, Severity, load_scene_text};
+
+fn textures_dir() -> String {
+    format!("{}/textures", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The (u, v) where a ray first hits the scene.
+fn uv_at(scene: &rtx::scene::Scene, origin: [f64; 3], direction: [f64; 3]) -> DVec2 {
+    let ray = Ray::new(DVec3::from(origin), DVec3::from(direction).normalize());
+    let hit = scene.intersect(&ray).expect("hit");
+    scene.primitives[hit.primitive]
+        .shape
+        .texture_coordinates(hit.object_position)
+}
+
+fn assert_uv(actual: DVec2, expected: [f64; 2]) {
+    assert!(
+        (actual - DVec2::from(expected)).length() < 1e-9,
+        "uv {actual} != {expected:?}"
+    );
+}
+
+#[test]
+fn sphere_maps_angles_from_plus_x_and_from_the_north_pole() {
+    let scene = load("(objects: [Sphere()])").scene;
+    assert_uv(uv_at(&scene, [5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), [0.0, 0.5]);
+    assert_uv(uv_at(&scene, [0.0, 0.0, 5.0], [0.0, 0.0, -1.0]), [0.75, 0.5]);
+    assert_uv(uv_at(&scene, [-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]), [0.5, 0.5]);
+    assert_uv(uv_at(&scene, [0.0, 0.0, -5.0], [0.0, 0.0, 1.0]), [0.25, 0.5]);
+    let north = uv_at(&scene, [0.0, 5.0, 0.0], [0.0, -1.0, 0.0]);
+    assert!(north.y.abs() < 1e-9 && north.is_finite(), "{north}");
+    let south = uv_at(&scene, [0.0, -5.0, 0.0], [0.0, 1.0, 0.0]);
+    assert!((south.y - 1.0).abs() < 1e-9 && south.is_finite(), "{south}");
+}
+
+#[test]
+fn transformed_sphere_carries_its_mapping_along() {
+    // Rotating 90 degrees about y takes object -x to world +z.
+    let scene =
+        load("(objects: [Sphere(transform: (scale: 2, rotate: (0, 90, 0), translate: (5, 0, 0)))])").scene;
+    assert_uv(uv_at(&scene, [5.0, 0.0, 10.0], [0.0, 0.0, -1.0]), [0.5, 0.5]);
+}
+
+#[test]
+fn plane_rectangle_disc_and_hyperboloid_map_known_points() {
+    let plane = load("(objects: [Plane()])").scene;
+    assert_uv(uv_at(&plane, [2.0, 5.0, -3.0], [0.0, -1.0, 0.0]), [2.0, 3.0]);
+
+    let rectangle = load("(objects: [Rectangle(edge_u: (4, 0, 0), edge_v: (0, 2, 0))])").scene;
+    assert_uv(uv_at(&rectangle, [1.0, 1.0, 5.0], [0.0, 0.0, -1.0]), [0.75, 0.0]);
+    assert_uv(uv_at(&rectangle, [-2.0, -1.0, 5.0], [0.0, 0.0, -1.0]), [0.0, 1.0]);
+
+    let disc = load("(objects: [Disc(radius: 2)])").scene;
+    assert_uv(uv_at(&disc, [1.0, 5.0, 0.0], [0.0, -1.0, 0.0]), [0.0, 0.5]);
+    assert_uv(uv_at(&disc, [0.0, 5.0, -2.0], [0.0, -1.0, 0.0]), [0.25, 1.0]);
+
+    let hyperboloid = load("(objects: [Hyperboloid(transform: (translate: (0, 3, 0)))])").scene;
+    assert_uv(uv_at(&hyperboloid, [5.0, 3.0, 0.0], [-1.0, 0.0, 0.0]), [0.0, 0.5]);
+    // The top cap (a disc of radius sqrt(0.5^2 + 1)) maps polar too.
+    let cap = uv_at(&hyperboloid, [0.0, 9.0, 0.0], [0.0, -1.0, 0.0]);
+    assert_uv(cap, [0.0, 0.0]);
+}
+
+#[test]
+fn sphere_texture_is_continuous_across_the_wrap_seam() {
+    let text = format!(
+        "(materials: {{\"planet\": (texture: Image(path: \"{}/planet.png\", wrap_v: Clamp))}}, objects: [Sphere(material: \"planet\")])",
+        textures_dir()
+    );
+    let scene = load(&text).scene;
+    let texture = scene.materials[0].texture.as_ref().expect("textured");
+    let shape = scene.primitives[0].shape;
+    for height in [-0.6, 0.0, 0.3, 0.9] {
+        let ring = (1.0f64 - height * height).sqrt();
+        let side = |angle: f64| DVec3::new(ring * angle.cos(), height, -ring * angle.sin());
+        let before = texture.evaluate(shape.texture_coordinates(side(-1e-7)), &scene.images);
+        let after = texture.evaluate(shape.texture_coordinates(side(1e-7)), &scene.images);
+        assert!(
+            (before - after).abs().max_element() < 1e-4,
+            "seam at y={height}: {before} vs {after}"
+        );
+    }
+}
+
+#[test]
+fn textured_plane_shows_the_checker_colours_where_they_must_be() {
+    // Seen straight down, lit by ambient only: each pixel is its checker colour.
+    let scene = load(
+        r#"(
+        camera: (eye: (0, 10, 0), look_at: (0, 0, 0), up: (0, 0, -1), fov: 60, width: 101, height: 101),
+        render: (mode: [FullPhong], ambient: (1, 1, 1)),
+        materials: {"board": (ambient: (1, 1, 1), diffuse: (0, 0, 0), specular: (0, 0, 0),
+                              texture: Checker(colors: ((1, 0, 0), (0, 0, 1)), scale: 1))},
+        objects: [Plane(material: "board")],
+    )"#,
+    )
+    .scene;
+    let (image, _) = render_with_threads(&scene, 1);
+    let half_width = 10.0 * 30f64.to_radians().tan();
+    let mut seen = [0, 0];
+    for (px, py) in (0..101)
+        .step_by(3)
+        .flat_map(|x| (0..101).step_by(5).map(move |y| (x, y)))
+    {
+        let ndc_x = 2.0 * (f64::from(px) + 0.5) / 101.0 - 1.0;
+        let ndc_y = 1.0 - 2.0 * (f64::from(py) + 0.5) / 101.0;
+        // Screen right is +x, screen up is -z; the plane maps u = x, v = -z.
+        let (u, v) = (ndc_x * half_width, ndc_y * half_width);
+        let near_edge = |t: f64| (t - t.round()).abs() < 1e-6;
+        if near_edge(u) || near_edge(v) {
+            continue;
+        }
+        let parity = ((u.floor() + v.floor()).rem_euclid(2.0)) as usize;
+        let expected = [Color::new(1.0, 0.0, 0.0), Color::new(0.0, 0.0, 1.0)][parity];
+        assert_eq!(
+            image.pixel(px, py),
+            expected,
+            "pixel ({px}, {py}) at uv ({u:.3}, {v:.3})"
+        );
+        seen[parity] += 1;
+    }
+    assert!(seen[0] > 0 && seen[1] > 0, "both colours tested");
+}
+
+#[test]
+fn shared_texture_is_decoded_once_and_unused_ones_not_at_all() {
+    let dir = textures_dir();
+    let text = format!(
+        r#"(materials: {{
+            "a": (texture: Image(path: "{dir}/checker.png")),
+            "b": (diffuse: (1, 0, 0), texture: Image(path: "{dir}/checker.png")),
+            "unused": (texture: Image(path: "{dir}/galaxy.png")),
+        }}, objects: [Sphere(material: "a"), Sphere(material: "b", center: (3, 0, 0))])"#
+    );
+    let loaded = load_scene_text(&text, "t.ron", &SceneOverrides::default()).expect("loads");
+    assert_eq!(loaded.scene.images.len(), 1);
+    assert_eq!(loaded.scene.images[0].width, 64);
+    assert_eq!(loaded.scene.texture_memory_bytes(), 64 * 64 * 12);
+}
+
+fn texture_error(path: &str) -> String {
+    let text = format!(
+        "(materials: {{\"m\": (texture: Image(path: \"{path}\"))}}, objects: [Sphere(material: \"m\")])"
+    );
+    match load_scene_text(&text, "t.ron", &SceneOverrides::default()) {
+        Err(SceneError::Invalid { diagnostics }) => {
+            let error = diagnostics
+                .iter()
+                .find(|d| d.severity == Severity::Error)
+                .expect("an error");
+            assert_eq!(error.path, "materials.m.texture.path");
+            assert!(error.message.contains(path), "names the file: {}", error.message);
+            error.message.clone()
+        }
+        other => panic!("expected a texture error, got {other:?}"),
+    }
+}
+
+#[test]
+fn every_kind_of_bad_texture_file_is_a_clear_error() {
+    let dir = scratch_dir("bad-textures");
+    let empty = dir.join("empty.png");
+    std::fs::write(&empty, b"").expect("write");
+    let corrupt = dir.join("corrupt.png");
+    std::fs::write(&corrupt, b"\x89PNG\r\n\x1a\nthis is not the rest of a png").expect("write");
+    let unsupported = dir.join("notes.xyz");
+    std::fs::write(&unsupported, b"plain text, not an image").expect("write");
+    let cases = [
+        (dir.join("missing.png"), "file not found"),
+        (dir.clone(), "cannot read"),
+        (empty, "empty"),
+        (corrupt, "corrupt"),
+        (unsupported, "unsupported image format"),
+    ];
+    for (path, reason) in cases {
+        let message = texture_error(path.to_str().expect("utf-8"));
+        assert!(message.contains(reason), "{}: {message}", path.display());
+    }
+}
+
+#[test]
+fn missing_texture_of_an_unused_material_is_only_a_warning() {
+    let text = "(materials: {\"spare\": (texture: Image(path: \"/no/such/file.png\"))}, objects: [Sphere()])";
+    let loaded = load_scene_text(text, "t.ron", &SceneOverrides::default()).expect("loads");
+    assert!(
+        loaded
+            .warnings
+            .iter()
+            .any(|w| w.path == "materials.spare.texture.path" && w.message.contains("does not exist"))
+    );
+    assert!(loaded.scene.images.is_empty());
+}
+
+#[test]
+fn relative_texture_paths_start_from_the_scene_folder() {
+    let scenes = format!("{}/scenes/texture_galaxy.ron", env!("CARGO_MANIFEST_DIR"));
+    let loaded = rtx::scene::load_scene_file(std::path::Path::new(&scenes), &SceneOverrides::default())
+        .expect("the gallery scene loads from any working directory");
+    assert_eq!(loaded.scene.images.len(), 3);
+    assert_eq!(loaded.scene.lights.len(), 9);
+    assert!(
+        !loaded.scene.mode.shadow,
+        "basic shadows are off in Texture.galaxy"
+    );
+}
