@@ -549,7 +549,7 @@ impl ConvergenceReport {
         std::fs::write(&md, text).map_err(io_error(&md))?;
         let png = directory.join("convergence.png");
         let chart = self.chart();
-        crate::output::write_image_atomically(&png, chart.width(), chart.height(), chart.as_raw())?;
+        crate::output::write_image_atomically(&png, chart.width(), chart.height(), chart.as_raw(), None)?;
         Ok(vec![csv, md, png])
     }
 }

@@ -9,11 +9,13 @@
 pub mod camera;
 pub mod color;
 pub mod convergence;
+pub mod image_diff;
 pub mod image_metrics;
 pub mod light;
 pub mod material;
 pub mod output;
 pub mod plot;
+pub mod provenance;
 pub mod quadratic;
 pub mod ray;
 pub mod render;

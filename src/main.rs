@@ -12,7 +12,9 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use rtx::convergence::{ConvergenceOptions, run_convergence};
+use rtx::image_diff::{DiffTolerance, diff_images, read_image};
 use rtx::output::{OutputError, OutputFormat, write_image_atomically};
+use rtx::provenance::Provenance;
 use rtx::render::{PixelRect, RenderError, RenderOptions, RenderStats, render};
 use rtx::sampling::SamplerKind;
 use rtx::scene::description::ModeFlag;
@@ -35,6 +37,8 @@ enum Command {
     Render(RenderArgs),
     /// Measure error against run time for anti-aliasing and soft shadows.
     Converge(ConvergeArgs),
+    /// Compare two images (exit 0 within tolerance, 1 beyond it, 2 on error).
+    Diff(DiffArgs),
     /// Validate a scene without rendering it (exit 0 if valid, 2 if not).
     Check {
         /// Scene file (.ron).
@@ -86,6 +90,29 @@ struct RenderArgs {
     /// Print nothing but errors and warnings.
     #[arg(short, long)]
     quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct DiffArgs {
+    /// The reference image.
+    expected: PathBuf,
+    /// The image to check.
+    actual: PathBuf,
+    /// Write a heat map of the differences (.png or .bmp).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Largest accepted RMSE (255 = 1).
+    #[arg(long)]
+    max_rmse: Option<f64>,
+    /// Largest accepted channel difference in 8-bit steps.
+    #[arg(long)]
+    max_abs: Option<u8>,
+    /// Largest accepted fraction of pixels differing by more than --pixel-threshold.
+    #[arg(long)]
+    max_fraction: Option<f64>,
+    /// Steps a pixel may differ by before it counts towards the fraction.
+    #[arg(long, default_value_t = 0)]
+    pixel_threshold: u8,
 }
 
 #[derive(clap::Args)]
@@ -153,6 +180,7 @@ fn main() -> ExitCode {
         Command::Render(args) => run_render(args),
         Command::Converge(args) => run_converge(args),
         Command::Check { scene } => run_check(&scene),
+        Command::Diff(args) => return run_diff(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -182,6 +210,72 @@ fn exit_status(error: &anyhow::Error) -> u8 {
 fn print_warnings(loaded: &LoadedScene) {
     for warning in &loaded.warnings {
         eprintln!("{warning}");
+    }
+}
+
+/// `rtx diff`: exit 0 within tolerance, 1 beyond, 2 when it cannot compare.
+/// With no limits given the images must be identical.
+fn run_diff(args: DiffArgs) -> ExitCode {
+    let failure = |error: &dyn std::fmt::Display| {
+        eprintln!("rtx: {error}");
+        ExitCode::from(2)
+    };
+    if let Some(output) = &args.output {
+        if let Err(error) = OutputFormat::from_path(output) {
+            return failure(&error);
+        }
+    }
+    let (expected, expected_provenance) = match read_image(&args.expected) {
+        Ok(read) => read,
+        Err(error) => return failure(&error),
+    };
+    let (actual, actual_provenance) = match read_image(&args.actual) {
+        Ok(read) => read,
+        Err(error) => return failure(&error),
+    };
+    let (metrics, heat) = match diff_images(&expected, &actual, args.pixel_threshold) {
+        Ok(result) => result,
+        Err(error) => return failure(&error),
+    };
+    let given = DiffTolerance {
+        max_rmse: args.max_rmse,
+        max_abs: args.max_abs,
+        max_fraction: args.max_fraction,
+    };
+    let tolerance = if given == DiffTolerance::default() {
+        DiffTolerance::EXACT
+    } else {
+        given
+    };
+    println!("{}", metrics.summary());
+    if let Some(output) = &args.output {
+        if let Err(error) = write_image_atomically(output, heat.width(), heat.height(), heat.as_raw(), None) {
+            eprintln!("rtx: {error}");
+            return ExitCode::from(1);
+        }
+        println!("difference image: {}", output.display());
+    }
+    if expected_provenance != actual_provenance {
+        let describe = |p: &Option<Provenance>| {
+            p.as_ref()
+                .map_or("none recorded".to_string(), ToString::to_string)
+        };
+        println!("provenance differs:");
+        println!("  expected: {}", describe(&expected_provenance));
+        println!("  actual:   {}", describe(&actual_provenance));
+        if let (Some(e), Some(a)) = (&expected_provenance, &actual_provenance) {
+            println!("  changed:  {}", e.differences(a).join(", "));
+        }
+    }
+    let violations = tolerance.violations(&metrics);
+    if violations.is_empty() {
+        println!("within tolerance");
+        ExitCode::SUCCESS
+    } else {
+        for violation in &violations {
+            println!("beyond tolerance: {violation}");
+        }
+        ExitCode::from(1)
     }
 }
 
@@ -236,11 +330,20 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     let (framebuffer, stats) = render(scene, &options, &|| progress.inc(1)).context("render failed")?;
     progress.finish_and_clear();
 
+    let provenance = Provenance::new(
+        loaded.source_hash,
+        scene.seed,
+        scene.sampling.samples_per_pixel,
+        framebuffer.width,
+        framebuffer.height,
+        &command_line(),
+    );
     write_image_atomically(
         &args.output,
         framebuffer.width,
         framebuffer.height,
         &framebuffer.to_srgb8(),
+        Some(&provenance),
     )?;
     if !args.quiet {
         let mut line = summary_line(&args.output, framebuffer.width, framebuffer.height, &stats);
@@ -311,6 +414,20 @@ fn run_converge(args: ConvergeArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The command line as typed, arguments with spaces quoted.
+fn command_line() -> String {
+    std::env::args()
+        .map(|arg| {
+            if arg.contains(' ') {
+                format!("{arg:?}")
+            } else {
+                arg
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn summary_line(output: &Path, width: u32, height: u32, stats: &RenderStats) -> String {

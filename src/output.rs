@@ -7,6 +7,8 @@
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use crate::provenance::Provenance;
+
 /// The image formats rtx writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OutputFormat {
@@ -41,17 +43,17 @@ impl OutputFormat {
             }),
         }
     }
-
-    fn image_format(self) -> image::ImageFormat {
-        match self {
-            OutputFormat::Png => image::ImageFormat::Png,
-            OutputFormat::Bmp => image::ImageFormat::Bmp,
-        }
-    }
 }
 
-/// Writes 8-bit sRGB pixels (`width * height * 3` bytes) to `path`.
-pub fn write_image_atomically(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), OutputError> {
+/// Writes 8-bit sRGB pixels (`width * height * 3` bytes) to `path`; a PNG
+/// also gets the `provenance` text chunks.
+pub fn write_image_atomically(
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+    provenance: Option<&Provenance>,
+) -> Result<(), OutputError> {
     let format = OutputFormat::from_path(path)?;
     let io_error = |source| OutputError::Io {
         path: path.to_path_buf(),
@@ -69,19 +71,18 @@ pub fn write_image_atomically(path: &Path, width: u32, height: u32, rgb: &[u8]) 
     let result = (|| {
         let file = std::fs::File::create(&temporary).map_err(io_error)?;
         let mut writer = BufWriter::new(file);
-        let image =
-            image::RgbImage::from_raw(width, height, rgb.to_vec()).ok_or_else(|| OutputError::Encode {
+        if rgb.len() != width as usize * height as usize * 3 {
+            return Err(OutputError::Encode {
                 path: path.to_path_buf(),
                 message: format!("{} bytes do not make a {width}x{height} RGB image", rgb.len()),
-            })?;
-        let mut encoded = std::io::Cursor::new(Vec::new());
-        image
-            .write_to(&mut encoded, format.image_format())
-            .map_err(|error| OutputError::Encode {
+            });
+        }
+        let encoded =
+            encode(format, width, height, rgb, provenance).map_err(|message| OutputError::Encode {
                 path: path.to_path_buf(),
-                message: error.to_string(),
+                message,
             })?;
-        writer.write_all(encoded.get_ref()).map_err(io_error)?;
+        writer.write_all(&encoded).map_err(io_error)?;
         let file = writer
             .into_inner()
             .map_err(|error| io_error(error.into_error()))?;
@@ -94,9 +95,79 @@ pub fn write_image_atomically(path: &Path, width: u32, height: u32, rgb: &[u8]) 
     result
 }
 
+fn encode(
+    format: OutputFormat,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+    provenance: Option<&Provenance>,
+) -> Result<Vec<u8>, String> {
+    let mut bytes = Vec::new();
+    match format {
+        OutputFormat::Png => {
+            let mut encoder = png::Encoder::new(&mut bytes, width, height);
+            encoder.set_color(png::ColorType::Rgb);
+            encoder.set_depth(png::BitDepth::Eight);
+            encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+            for (key, value) in provenance.map(Provenance::entries).into_iter().flatten() {
+                encoder
+                    .add_itxt_chunk(key.to_string(), value.to_string())
+                    .map_err(|e| e.to_string())?;
+            }
+            let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+            writer.write_image_data(rgb).map_err(|e| e.to_string())?;
+            writer.finish().map_err(|e| e.to_string())?;
+        }
+        OutputFormat::Bmp => {
+            let image = image::RgbImage::from_raw(width, height, rgb.to_vec())
+                .ok_or_else(|| "pixel buffer does not match the size".to_string())?;
+            image
+                .write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Bmp)
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(bytes)
+}
+
+/// The provenance stored in a PNG file's text chunks, if any.
+pub fn read_provenance(bytes: &[u8]) -> Option<Provenance> {
+    let reader = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().ok()?;
+    let info = reader.info();
+    let entries: Vec<(String, String)> = info
+        .utf8_text
+        .iter()
+        .filter_map(|chunk| chunk.get_text().ok().map(|text| (chunk.keyword.clone(), text)))
+        .chain(
+            info.uncompressed_latin1_text
+                .iter()
+                .map(|chunk| (chunk.keyword.clone(), chunk.text.clone())),
+        )
+        .collect();
+    Provenance::from_entries(entries.iter().map(|(k, v)| (k.as_str(), v.clone())))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn png_carries_provenance_and_bmp_is_plain() {
+        let dir = std::env::temp_dir().join(format!("rtx-output-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let provenance = Provenance::new(7, 3, 4, 2, 1, "rtx render s.ron -o a.png");
+        let rgb = [255, 0, 0, 0, 0, 255];
+        let png = dir.join("a.png");
+        write_image_atomically(&png, 2, 1, &rgb, Some(&provenance)).expect("png");
+        let bytes = std::fs::read(&png).expect("read");
+        assert_eq!(read_provenance(&bytes), Some(provenance.clone()));
+        let decoded = image::load_from_memory(&bytes).expect("decodes").to_rgb8();
+        assert_eq!(decoded.as_raw().as_slice(), &rgb);
+        let bmp = dir.join("a.bmp");
+        write_image_atomically(&bmp, 2, 1, &rgb, Some(&provenance)).expect("bmp");
+        let decoded = image::open(&bmp).expect("decodes").to_rgb8();
+        assert_eq!(decoded.as_raw().as_slice(), &rgb);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn format_follows_the_extension() {

@@ -53,6 +53,8 @@ pub struct SceneOverrides {
 pub struct LoadedScene {
     pub scene: Scene,
     pub warnings: Vec<Diagnostic>,
+    /// FNV-1a hash of the scene text, for provenance.
+    pub source_hash: u64,
 }
 
 /// Reads and validates a scene file.
@@ -93,6 +95,7 @@ pub fn load_scene_text(
         Some(scene) if !has_errors => Ok(LoadedScene {
             scene,
             warnings: validator.diagnostics,
+            source_hash: crate::provenance::fnv1a_64(text.as_bytes()),
         }),
         _ => Err(SceneError::Invalid {
             diagnostics: validator.diagnostics,
