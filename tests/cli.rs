@@ -304,3 +304,77 @@ fn missing_texture_exits_2_and_writes_no_image() {
     assert!(text(&output).contains("nowhere.png"));
     assert!(!out.exists());
 }
+
+#[test]
+fn diff_reports_metrics_writes_a_heat_map_and_exits_by_tolerance() {
+    let dir = scratch_dir("cli-diff");
+    let scene = scenes_dir().join("shadow_hard.ron");
+    let render_to = |name: &str, width: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec![
+            "render",
+            path_str(&scene),
+            "-o",
+            path_str(&out),
+            "--width",
+            width,
+            "--height",
+            "30",
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        let output = rtx(&args);
+        assert!(output.status.success(), "{}", text(&output));
+        out
+    };
+    let a = render_to("a.png", "40", &[]);
+    let same = render_to("same.png", "40", &[]);
+    let other = render_to("other.png", "40", &["--disable", "shadow"]);
+    let small = render_to("small.png", "20", &[]);
+
+    let identical = rtx(&["diff", path_str(&a), path_str(&same)]);
+    assert_eq!(identical.status.code(), Some(0), "{}", text(&identical));
+    assert!(text(&identical).contains("RMSE 0.000000") && text(&identical).contains("within tolerance"));
+
+    let heat = dir.join("heat.png");
+    let differs = rtx(&["diff", path_str(&a), path_str(&other), "-o", path_str(&heat)]);
+    assert_eq!(differs.status.code(), Some(1), "{}", text(&differs));
+    let report = text(&differs);
+    for needle in [
+        "PSNR",
+        "max difference",
+        "of pixels differ",
+        "beyond tolerance",
+        "provenance differs",
+        "rtx-command",
+    ] {
+        assert!(report.contains(needle), "missing {needle}: {report}");
+    }
+    assert_eq!(
+        image::open(&heat).expect("heat map").to_rgb8().dimensions(),
+        (40, 30)
+    );
+
+    let loose = rtx(&[
+        "diff",
+        path_str(&a),
+        path_str(&other),
+        "--max-rmse",
+        "1",
+        "--max-fraction",
+        "1",
+    ]);
+    assert_eq!(loose.status.code(), Some(0), "{}", text(&loose));
+
+    let sizes = rtx(&["diff", path_str(&a), path_str(&small)]);
+    assert_eq!(sizes.status.code(), Some(2));
+    assert!(
+        text(&sizes).contains("40x30") && text(&sizes).contains("20x30"),
+        "{}",
+        text(&sizes)
+    );
+
+    let missing = rtx(&["diff", path_str(&a), path_str(&dir.join("nope.png"))]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(text(&missing).contains("nope.png"));
+}

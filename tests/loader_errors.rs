@@ -308,3 +308,15 @@ fn command_line_overrides_are_validated_like_the_file() {
         other => panic!("expected rejection, got {other:?}"),
     }
 }
+
+#[test]
+fn flags_the_scene_gives_nothing_to_do_are_warnings() {
+    let loaded = load_scene_text(
+        "(render: (mode: [FullPhong, Shadow, Reflection, Refraction]), objects: [Sphere()])",
+        "flags.ron",
+        &SceneOverrides::default(),
+    )
+    .expect("loads");
+    let paths: Vec<&str> = loaded.warnings.iter().map(|w| w.path.as_str()).collect();
+    assert_eq!(paths, ["render.mode[1]", "render.mode[2]", "render.mode[3]"]);
+}

@@ -97,7 +97,7 @@ fn mirror_scene_renders_in_parallel_at_depth_400() {
         height: Some(72),
         ..SceneOverrides::default()
     };
-    let scene = load_scene_file(&scenes_dir().join("mirrors_400.ron"), &overrides)
+    let scene = load_scene_file(&scenes_dir().join("reflect_02.ron"), &overrides)
         .expect("loads")
         .scene;
     assert_eq!(scene.reflection_depth, 400);

@@ -292,6 +292,7 @@ impl Validator<'_> {
             primitives,
             elements,
         };
+        self.unused_flags(&description.render, &scene);
         for (index, light) in scene.lights.iter().enumerate() {
             if let Some(primitive) = scene.inside_opaque_solid(light.position) {
                 let element = scene.element_of(primitive).path.clone();
@@ -304,6 +305,32 @@ impl Validator<'_> {
             }
         }
         Some(scene)
+    }
+
+    /// Warns about mode flags the scene gives nothing to do.
+    fn unused_flags(&mut self, render: &RenderDescription, scene: &Scene) {
+        for (index, flag) in render.mode.iter().enumerate() {
+            let unused = match flag {
+                ModeFlag::Reflection => (!scene.materials.iter().any(Material::is_reflective))
+                    .then_some("no material reflects (set reflectivity, mirror or a refractive index)"),
+                ModeFlag::Refraction => {
+                    (!scene.has_dielectrics()).then_some("no material has a refractive index")
+                }
+                ModeFlag::Shadow => scene.lights.is_empty().then_some("the scene has no lights"),
+                ModeFlag::SoftShadowLow | ModeFlag::SoftShadowHigh | ModeFlag::SoftShadowExtreme => scene
+                    .lights
+                    .iter()
+                    .all(|light| light.radius == 0.0)
+                    .then_some("every light has radius 0, so soft shadows equal hard ones"),
+                _ => None,
+            };
+            if let Some(reason) = unused {
+                self.warning(
+                    &format!("render.mode[{index}]"),
+                    format!("{flag} is enabled but {reason}; remove it"),
+                );
+            }
+        }
     }
 
     fn camera(&mut self, camera: &CameraDescription, overrides: &SceneOverrides) -> Option<Camera> {

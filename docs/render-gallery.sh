@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Renders every gallery scene at its committed settings into docs/images/ and
+# rewrites docs/gallery.md with each image, its numbers and the command that
+# reproduces it. Run from anywhere: bash docs/render-gallery.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+scenes=(aa_00 aa_04 aa_16 aa_36 hyperboloid_01 hyperboloid_02 reflect_00 reflect_01 reflect_02
+        refract_01_water refract_02_glass refract_03_diamond shadow_hard shadow_soft_01_low
+        shadow_soft_02_extreme_ssaa16 texture_galaxy)
+
+cargo build --release --quiet
+machine="$(nproc) cores, $(lscpu | sed -n 's/^Model name: *//p' | head -n 1), $(rustc --version)"
+out=docs/gallery.md
+{
+  echo "# Gallery"
+  echo
+  echo "One scene per sample image the report lists, rendered by rtx at the settings committed in"
+  echo "\`scenes/\`. Regenerate every image and this page with:"
+  echo
+  echo '```sh'
+  echo "bash docs/render-gallery.sh"
+  echo '```'
+  echo
+  echo "Times and rays/s were measured on: $machine ($(date -u +%Y-%m-%d))."
+  echo "Each render used every core (the scenes set \`Multithread\`)."
+  echo
+} > "$out"
+for name in "${scenes[@]}"; do
+  scene="scenes/$name.ron"
+  image="docs/images/$name.png"
+  summary=$(./target/release/rtx render "$scene" -o "$image")
+  resolution=$(sed -E 's/^[^:]*: ([0-9]+x[0-9]+),.*/\1/' <<< "$summary")
+  seconds=$(sed -E 's/.*; ([0-9.]+) s,.*/\1/' <<< "$summary")
+  mrays=$(sed -E 's/.* ([0-9.]+) Mrays\/s.*/\1/' <<< "$summary")
+  spp=$(sed -E 's/.*; ([0-9]+) spp.*/\1/' <<< "$summary")
+  rays=$(sed -E 's/.*rays: ([^;]*);.*/\1/' <<< "$summary")
+  {
+    echo "## $name"
+    echo
+    sed -n '/^\/\//!q; s/^\/\/ \{0,1\}//p' "$scene"
+    echo
+    echo "![$name](images/$name.png)"
+    echo
+    echo "| resolution | samples per pixel | render time | rays | throughput |"
+    echo "|---|---|---|---|---|"
+    echo "| $resolution | $spp | $seconds s | $rays | $mrays Mrays/s |"
+    echo
+    echo '```sh'
+    echo "cargo run --release -- render $scene -o $image"
+    echo '```'
+    echo
+  } >> "$out"
+  echo "$summary"
+done
