@@ -145,8 +145,9 @@ fn facing_normal(normal: DVec3, incoming: DVec3) -> DVec3 {
     }
 }
 
-/// Mirror direction of `direction` about `normal`, renormalised.
-fn reflect(direction: DVec3, normal: DVec3) -> DVec3 {
+/// Mirror direction of `direction` about `normal`, renormalised so that
+/// long mirror chains do not drift off unit length.
+pub fn reflect(direction: DVec3, normal: DVec3) -> DVec3 {
     (direction - normal * (2.0 * direction.dot(normal))).normalize()
 }
 
