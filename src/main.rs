@@ -451,11 +451,10 @@ fn summary_line(output: &Path, width: u32, height: u32, stats: &RenderStats) -> 
         )),
         None => line.push_str("; 1 spp, noise n/a (needs 2+ samples per pixel)"),
     }
-    if c.non_finite_samples > 0 {
-        line.push_str(&format!(
-            "; {} non-finite samples replaced by black",
-            c.non_finite_samples
-        ));
-    }
+    // Always shown, so a guard that fires cannot go unnoticed.
+    line.push_str(&format!(
+        "; {} non-finite samples replaced by black",
+        c.non_finite_samples
+    ));
     line
 }

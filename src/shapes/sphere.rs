@@ -14,8 +14,8 @@ pub struct Sphere {
 impl Sphere {
     /// With `f = origin - center`, `h = f.d` and `a = d.d`, the discriminant
     /// `h^2 - a (f.f - r^2)` cancels catastrophically for far spheres; the
-    /// equal form `a (r - |l|)(r + |l|)`, where `l = f - (h/a) d` is the
-    /// offset of the closest approach from the centre, does not
+    /// equal form `a (r^2 - |l|^2)`, where `l = f - (h/a) d` is the offset
+    /// of the closest approach from the centre, does not
     /// (Haines et al., Ray Tracing Gems, ch. 7).
     #[inline]
     pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
@@ -23,8 +23,8 @@ impl Sphere {
         let d = ray.direction;
         let a = d.length_squared();
         let h = f.dot(d);
-        let closest_offset = (f - d * (h / a)).length();
-        let discriminant = a * (self.radius - closest_offset) * (self.radius + closest_offset);
+        let closest_offset_squared = (f - d * (h / a)).length_squared();
+        let discriminant = a * (self.radius * self.radius - closest_offset_squared);
         if discriminant < 0.0 {
             return None;
         }
