@@ -432,5 +432,5 @@ fn no_committed_scene_produces_a_non_finite_sample() {
             scenes += 1;
         }
     }
-    assert!(scenes >= 20);
+    assert!(scenes >= 21);
 }
