@@ -151,11 +151,15 @@ impl fmt::Display for ModeFlag {
     }
 }
 
+/// The mode of a scene that writes no `render.mode`.
+pub const DEFAULT_MODE: [ModeFlag; 3] = [ModeFlag::FullPhong, ModeFlag::Shadow, ModeFlag::Multithread];
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderDescription {
-    /// The complete set of enabled features.
-    pub mode: Vec<ModeFlag>,
+    /// The complete set of enabled features; `None` (not written) means
+    /// [`DEFAULT_MODE`].
+    pub mode: Option<Vec<ModeFlag>>,
     /// Maximum number of reflection/refraction bounces after the camera ray.
     pub reflection_depth: u32,
     /// Colour of rays that leave the scene.
@@ -174,7 +178,7 @@ pub struct RenderDescription {
 impl Default for RenderDescription {
     fn default() -> Self {
         RenderDescription {
-            mode: vec![ModeFlag::FullPhong, ModeFlag::Shadow, ModeFlag::Multithread],
+            mode: None,
             reflection_depth: 4,
             background: (0.0, 0.0, 0.0),
             ambient: (0.1, 0.1, 0.1),

@@ -309,7 +309,8 @@ impl Validator<'_> {
 
     /// Warns about mode flags the scene gives nothing to do.
     fn unused_flags(&mut self, render: &RenderDescription, scene: &Scene) {
-        for (index, flag) in render.mode.iter().enumerate() {
+        // Only flags the file writes; the defaults are not the author's doing.
+        for (index, flag) in render.mode.iter().flatten().enumerate() {
             let unused = match flag {
                 ModeFlag::Reflection => (!scene.materials.iter().any(Material::is_reflective))
                     .then_some("no material reflects (set reflectivity, mirror or a refractive index)"),
@@ -401,12 +402,17 @@ impl Validator<'_> {
         render: &RenderDescription,
         overrides: &SceneOverrides,
     ) -> (RenderMode, SamplingSettings, u32) {
-        let mut flags: Vec<(ModeFlag, String)> = render
-            .mode
-            .iter()
-            .enumerate()
-            .map(|(i, f)| (*f, format!("render.mode[{i}]")))
-            .collect();
+        let mut flags: Vec<(ModeFlag, String)> = match &render.mode {
+            Some(mode) => mode
+                .iter()
+                .enumerate()
+                .map(|(i, f)| (*f, format!("render.mode[{i}]")))
+                .collect(),
+            None => DEFAULT_MODE
+                .iter()
+                .map(|f| (*f, "render.mode".to_string()))
+                .collect(),
+        };
         for flag in &overrides.enable {
             flags.push((*flag, "render.mode".to_string()));
         }
