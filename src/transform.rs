@@ -80,6 +80,10 @@ impl Transform {
         }
     }
 
+    pub fn point_to_object(&self, point: DVec3) -> DVec3 {
+        self.object_from_world.transform_point3(point)
+    }
+
     pub fn point_to_world(&self, point: DVec3) -> DVec3 {
         self.world_from_object.transform_point3(point)
     }

@@ -356,7 +356,9 @@ impl Validator<'_> {
                 ok = false;
             }
         }
-        if self.finite("camera.fov", camera.fov) && !(camera.fov > 0.0 && camera.fov < 180.0) {
+        if !self.finite("camera.fov", camera.fov) {
+            ok = false;
+        } else if !(camera.fov > 0.0 && camera.fov < 180.0) {
             self.error(
                 "camera.fov",
                 format!(
@@ -368,18 +370,16 @@ impl Validator<'_> {
         }
         let width = overrides.width.unwrap_or(camera.width);
         let height = overrides.height.unwrap_or(camera.height);
-        for (value, field, flag) in [
-            (width, "camera.width", "--width"),
-            (height, "camera.height", "--height"),
+        for (value, overridden, field, flag) in [
+            (width, overrides.width.is_some(), "camera.width", "--width"),
+            (height, overrides.height.is_some(), "camera.height", "--height"),
         ] {
-            let origin = if overrides.width.is_some() && field == "camera.width"
-                || overrides.height.is_some() && field == "camera.height"
-            {
-                format!(" (from {flag})")
-            } else {
-                String::new()
-            };
             if value == 0 || value > MAX_IMAGE_SIDE {
+                let origin = if overridden {
+                    format!(" (from {flag})")
+                } else {
+                    String::new()
+                };
                 self.error(
                     field,
                     format!("must be between 1 and {MAX_IMAGE_SIDE} pixels, got {value}{origin}"),

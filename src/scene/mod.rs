@@ -205,7 +205,7 @@ impl Scene {
         self.primitives.iter().position(|primitive| {
             let opaque = !self.materials[primitive.material].is_dielectric();
             let local = match &primitive.transform {
-                Some(t) => t.ray_to_object(&Ray::new(point, DVec3::X)).origin,
+                Some(t) => t.point_to_object(point),
                 None => point,
             };
             opaque

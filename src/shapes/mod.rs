@@ -65,12 +65,6 @@ impl Shape {
             Shape::HyperboloidSurface(s) => s.texture_coordinates(point),
         }
     }
-
-    /// Whether the shape bounds a volume on its own (only spheres do; the
-    /// hyperboloid is closed by its caps as a compound).
-    pub fn is_closed(&self) -> bool {
-        matches!(self, Shape::Sphere(_))
-    }
 }
 
 /// The intersection of a ray with the plane through `point` with unit
