@@ -60,7 +60,8 @@ pub struct SweepResult {
     pub metrics: ErrorMetrics,
     /// Mean shadow rays per shading point and light (0 without shadows).
     pub shadow_rays_per_query: f64,
-    /// The render's own noise estimate (RMS standard error), if spp > 1.
+    /// The render's own noise estimate (RMS standard error); `None` for a
+    /// deterministic render.
     pub noise_estimate: Option<f64>,
 }
 
@@ -194,7 +195,10 @@ impl Sweep<'_> {
             } else {
                 0.0
             },
-            noise_estimate: stats.noise_rms,
+            noise_estimate: match stats.noise {
+                crate::render::NoiseEstimate::Deterministic => None,
+                estimate => Some(estimate.rms()),
+            },
         };
         Ok((result, image))
     }

@@ -15,7 +15,7 @@ use rtx::convergence::{ConvergenceOptions, run_convergence};
 use rtx::image_diff::{DiffTolerance, diff_images, read_image};
 use rtx::output::{OutputError, OutputFormat, write_image_atomically};
 use rtx::provenance::Provenance;
-use rtx::render::{PixelRect, RenderError, RenderOptions, RenderStats, render};
+use rtx::render::{NoiseEstimate, PixelRect, RenderError, RenderOptions, RenderStats, render};
 use rtx::sampling::SamplerKind;
 use rtx::scene::description::ModeFlag;
 use rtx::scene::{LoadedScene, SceneError, SceneOverrides, load_scene_file};
@@ -444,12 +444,15 @@ fn summary_line(output: &Path, width: u32, height: u32, stats: &RenderStats) -> 
         stats.threads,
         if stats.threads == 1 { "" } else { "s" },
     );
-    match stats.noise_rms {
-        Some(noise) => line.push_str(&format!(
-            "; {} spp, noise (RMS standard error) {noise:.5}",
+    match stats.noise {
+        NoiseEstimate::SampleVariance(noise) => line.push_str(&format!(
+            "; {} spp, noise (RMS standard error, from sample variance) {noise:.5}",
             stats.samples_per_pixel
         )),
-        None => line.push_str("; 1 spp, noise n/a (needs 2+ samples per pixel)"),
+        NoiseEstimate::ShadowRayVariance(noise) => line.push_str(&format!(
+            "; 1 spp, noise (RMS standard error, from shadow-ray variance) {noise:.5}"
+        )),
+        NoiseEstimate::Deterministic => line.push_str("; 1 spp, noise 0 (nothing sampled at random)"),
     }
     // Always shown, so a guard that fires cannot go unnoticed.
     line.push_str(&format!(

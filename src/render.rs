@@ -64,10 +64,34 @@ pub struct RenderStats {
     pub seconds: f64,
     pub threads: usize,
     pub samples_per_pixel: u32,
-    /// Root mean square over pixels and channels of each pixel's standard
-    /// error (sample standard deviation / sqrt(spp)), in linear units;
-    /// `None` with one sample per pixel.
-    pub noise_rms: Option<f64>,
+    /// The render's estimate of its own noise.
+    pub noise: NoiseEstimate,
+}
+
+/// An image's noise, estimated from the render itself (no reference): the
+/// root mean square over pixels and channels of each pixel's standard
+/// error, in linear units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NoiseEstimate {
+    /// From the spread of each pixel's samples (two or more per pixel):
+    /// sample standard deviation / sqrt(spp).
+    SampleVariance(f64),
+    /// One sample per pixel with soft shadows: from the binomial variance
+    /// of each soft-shadow estimate, propagated to the pixel.
+    ShadowRayVariance(f64),
+    /// One sample per pixel and no soft shadows: nothing is random, the
+    /// image has no noise (aliasing is error, not noise).
+    Deterministic,
+}
+
+impl NoiseEstimate {
+    /// The RMS standard error (0 when deterministic).
+    pub fn rms(&self) -> f64 {
+        match self {
+            NoiseEstimate::SampleVariance(rms) | NoiseEstimate::ShadowRayVariance(rms) => *rms,
+            NoiseEstimate::Deterministic => 0.0,
+        }
+    }
 }
 
 impl RenderStats {
@@ -160,13 +184,20 @@ pub fn render(
         squared_error_sum += row.squared_standard_error;
     }
     let samples_per_pixel = scene.sampling.samples_per_pixel;
-    let noise_rms = (samples_per_pixel > 1).then(|| (squared_error_sum / (3.0 * pixels.len() as f64)).sqrt());
+    let rms = (squared_error_sum / (3.0 * pixels.len() as f64)).sqrt();
+    let noise = if samples_per_pixel > 1 {
+        NoiseEstimate::SampleVariance(rms)
+    } else if scene.mode.shadow && scene.sampling.soft_shadow_rays.is_some() {
+        NoiseEstimate::ShadowRayVariance(rms)
+    } else {
+        NoiseEstimate::Deterministic
+    };
     let stats = RenderStats {
         counts,
         seconds,
         threads,
         samples_per_pixel,
-        noise_rms,
+        noise,
     };
     Ok((
         Framebuffer {
@@ -187,7 +218,8 @@ pub struct RowStats {
 }
 
 /// One pixel: the box-filtered mean of its samples, with its sample
-/// variance folded into `stats`. A non-finite sample is counted and taken as
+/// variance (or, for a single sample, its soft-shadow variance) folded into
+/// `stats`. A non-finite sample is counted and taken as
 /// black.
 pub fn render_pixel(
     scene: &Scene,
@@ -225,6 +257,8 @@ pub fn render_pixel(
         let n = f64::from(count);
         let variance_of_mean = squared_deviations / ((n - 1.0) * n);
         stats.squared_standard_error += variance_of_mean.element_sum();
+    } else {
+        stats.squared_standard_error += scratch.shadow_variance.element_sum();
     }
     mean
 }

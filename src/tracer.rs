@@ -22,7 +22,7 @@ use crate::sampling::{
     FIRST_SHADING_DIMENSION, SampleKey, concentric_disc, orthonormal_basis, sobol_owen_2d,
 };
 use crate::scene::{Scene, SurfaceHit};
-use crate::visibility::estimate_visibility;
+use crate::visibility::{VisibilityEstimate, estimate_visibility};
 
 /// Weight below which a secondary branch is not traced: 1/16 of one 8-bit
 /// step at full brightness.
@@ -85,6 +85,10 @@ struct PendingRay {
 #[derive(Debug, Default)]
 pub struct TraceScratch {
     pending: Vec<PendingRay>,
+    /// Variance of the last camera ray's colour that comes from soft-shadow
+    /// estimates (per channel), for the noise estimate at one sample per
+    /// pixel.
+    pub shadow_variance: Color,
 }
 
 /// The colour along a camera ray, with every ray it causes counted. `key`
@@ -97,6 +101,7 @@ pub fn trace_camera_ray(
     counts: &mut RayCounts,
 ) -> Color {
     let mut next_dimension = FIRST_SHADING_DIMENSION;
+    scratch.shadow_variance = Color::ZERO;
     let pending = &mut scratch.pending;
     pending.clear();
     pending.push(PendingRay {
@@ -126,9 +131,12 @@ pub fn trace_camera_ray(
         let mut sampler = ShadowSampler {
             key,
             next_dimension: &mut next_dimension,
+            variance: Color::ZERO,
         };
         let local = shade_direct(scene, &hit, &current.ray, material, &mut sampler, counts);
-        total += weight * scene.base_color(&hit, material) * local;
+        let factor = weight * scene.base_color(&hit, material);
+        total += factor * local;
+        scratch.shadow_variance += factor * factor * sampler.variance;
         if current.depth < scene.reflection_depth {
             spawn_secondary_rays(scene, &hit, &current, weight, material, pending);
         }
@@ -183,13 +191,16 @@ fn shade_direct(
             continue;
         }
         let visibility = if scene.mode.shadow {
-            let fraction = light_visibility(scene, point, light, light_direction, sampler, counts);
-            if fraction == 0.0 {
+            let visibility = light_visibility(scene, point, light, light_direction, sampler, counts);
+            if visibility.fraction == 0.0 {
                 continue;
             }
-            fraction
+            visibility
         } else {
-            1.0
+            VisibilityEstimate {
+                fraction: 1.0,
+                rays_cast: 0,
+            }
         };
         let mut response = material.diffuse * cos_light;
         if scene.mode.full_phong && material.specular != Color::ZERO {
@@ -199,15 +210,19 @@ fn shade_direct(
                 response += material.specular * cos_highlight.powf(material.shininess);
             }
         }
-        color += light.radiance * (emission * visibility) * response;
+        let contribution = light.radiance * emission * response;
+        color += contribution * visibility.fraction;
+        sampler.variance += contribution * contribution * visibility.variance();
     }
     color
 }
 
-/// Hands out one random dimension per light visibility estimate.
+/// Hands out one random dimension per light visibility estimate, and
+/// collects the variance those estimates add to the shading point.
 struct ShadowSampler<'a> {
     key: &'a SampleKey,
     next_dimension: &'a mut u32,
+    variance: Color,
 }
 
 /// The fraction of `light` seen from `point`: one ray at its centre for
@@ -219,12 +234,16 @@ fn light_visibility(
     light_direction: DVec3,
     sampler: &mut ShadowSampler,
     counts: &mut RayCounts,
-) -> f64 {
+) -> VisibilityEstimate {
     counts.light_queries += 1;
     let Some(ray_count) = scene.sampling.soft_shadow_rays else {
         counts.shadow += 1;
         let (shadow_ray, _) = point.spawn_ray_towards(light.position);
-        return if scene.occluded(&shadow_ray) { 0.0 } else { 1.0 };
+        let fraction = if scene.occluded(&shadow_ray) { 0.0 } else { 1.0 };
+        return VisibilityEstimate {
+            fraction,
+            rays_cast: 1,
+        };
     };
     let scramble = sampler.key.hash(*sampler.next_dimension) as u32;
     *sampler.next_dimension += 1;
@@ -236,7 +255,7 @@ fn light_visibility(
         scene.occluded(&shadow_ray)
     });
     counts.shadow += u64::from(estimate.rays_cast);
-    estimate.fraction
+    estimate
 }
 
 fn spawn_secondary_rays(

@@ -25,6 +25,18 @@ pub struct VisibilityEstimate {
     pub rays_cast: u32,
 }
 
+impl VisibilityEstimate {
+    /// Estimated variance of `fraction` treating the rays as independent:
+    /// `p (1 - p) / (n - 1)`. The rays are stratified, so this is an upper
+    /// bound; an early exit returns 0 or 1 and so reports none.
+    pub fn variance(&self) -> f64 {
+        if self.rays_cast < 2 {
+            return 0.0;
+        }
+        self.fraction * (1.0 - self.fraction) / f64::from(self.rays_cast - 1)
+    }
+}
+
 /// Estimates visibility from up to `ray_count` shadow rays, `occluded(i)`
 /// telling whether ray `i` is blocked.
 pub fn estimate_visibility(
@@ -124,6 +136,13 @@ mod tests {
         );
         let half = estimate_visibility(50, false, |i| i % 2 == 0);
         assert_eq!(half.fraction, 0.5);
+    }
+
+    #[test]
+    fn variance_is_binomial_and_zero_for_uniform_outcomes() {
+        let half = estimate_visibility(51, false, |i| i % 2 == 0);
+        assert!((half.variance() - half.fraction * (1.0 - half.fraction) / 50.0).abs() < 1e-15);
+        assert_eq!(estimate_visibility(50, true, |_| false).variance(), 0.0);
     }
 
     #[test]

@@ -5,7 +5,7 @@ mod common;
 
 use common::{load, render_with_threads, scenes_dir};
 use rtx::image_metrics::compare;
-use rtx::render::{PixelRect, RenderOptions, render};
+use rtx::render::{NoiseEstimate, PixelRect, RenderOptions, render};
 use rtx::sampling::{SampleKey, SamplerKind};
 use rtx::scene::{Scene, SceneOverrides, load_scene_file};
 use rtx::visibility::{early_exit_bias, estimate_visibility};
@@ -181,12 +181,22 @@ fn noise_estimate_is_reported_with_two_or_more_samples_and_falls_with_more() {
     let mut scene = soft_scene(48, 32);
     scene.sampling.early_exit = false;
     let (_, single) = render_with_threads(&scene, 1);
-    assert_eq!(single.noise_rms, None);
+    let NoiseEstimate::ShadowRayVariance(single) = single.noise else {
+        panic!(
+            "one sample with soft shadows estimates from the shadow rays: {:?}",
+            single.noise
+        );
+    };
+    assert!(single > 0.0);
     scene.sampling.samples_per_pixel = 4;
     let (_, four) = render_with_threads(&scene, 1);
     scene.sampling.samples_per_pixel = 16;
     let (_, sixteen) = render_with_threads(&scene, 1);
-    let (four, sixteen) = (four.noise_rms.expect("4 spp"), sixteen.noise_rms.expect("16 spp"));
+    let (NoiseEstimate::SampleVariance(four), NoiseEstimate::SampleVariance(sixteen)) =
+        (four.noise, sixteen.noise)
+    else {
+        panic!("two or more samples estimate from their variance");
+    };
     assert!(four > 0.0 && sixteen > 0.0);
     // Standard error scales as 1/sqrt(spp): about half, allow 0.35..0.65.
     let ratio = sixteen / four;
@@ -207,4 +217,32 @@ fn soft_shadow_rays_per_point_follow_the_level() {
     let (_, stats) = render_with_threads(&scene, 1);
     // A bare floor under one light: every query is fully lit, 15 rays each.
     assert_eq!(stats.counts.shadow, 15 * stats.counts.light_queries);
+}
+
+/// At one sample per pixel the soft-shadow noise comes from the binomial
+/// variance of each visibility estimate. Treating stratified rays as
+/// independent overestimates their variance, so the estimate must bound the
+/// measured error from above, and not by more than a small factor.
+#[test]
+fn single_sample_shadow_noise_estimate_bounds_the_measured_error() {
+    let mut scene = soft_scene(96, 64);
+    scene.sampling.early_exit = false;
+    scene.sampling.soft_shadow_rays = Some(4000);
+    let (reference, _) = render_with_threads(&scene, 2);
+    for rays in [10, 50] {
+        scene.sampling.soft_shadow_rays = Some(rays);
+        let (image, stats) = render_with_threads(&scene, 2);
+        let NoiseEstimate::ShadowRayVariance(estimate) = stats.noise else {
+            panic!("{:?}", stats.noise);
+        };
+        let measured = compare(&image, &reference, None).rmse;
+        assert!(
+            estimate >= measured,
+            "{rays} rays: estimate {estimate} < measured {measured}"
+        );
+        assert!(
+            estimate <= 4.0 * measured,
+            "{rays} rays: estimate {estimate} > 4x measured {measured}"
+        );
+    }
 }
