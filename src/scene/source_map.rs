@@ -1,7 +1,7 @@
 //! Where each element of a scene file starts, by element path.
 //!
 //! serde hands the loader values without positions, yet a scene author wants
-//! `scene.ron:14:5` beside "objects[3].material: unknown material". After RON
+//! `scene.ron:14:5` beside `objects[3].material: unknown material`. After RON
 //! has parsed the file successfully, this scanner walks the same text once
 //! more, tracking nesting only, and records the line and column of every
 //! struct field, sequence element and map entry under the path the loader
