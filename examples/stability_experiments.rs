@@ -1,6 +1,7 @@
 //! Measures what naive choices do on the stiff cases of
 //! `tests/numerical_stability.rs`, for the figures in `docs/stability.md`:
-//! `cargo run --release --example stability_experiments`.
+//! `cargo run --release --example stability_experiments` (tables), or with a
+//! folder argument to write the naive/rtx image pair there.
 //!
 //! The "naive" variants are written out here on purpose (schoolbook
 //! discriminant, no refinement, a fixed `1e-3` epsilon or none, `f32`); the
@@ -313,7 +314,86 @@ fn throughput() -> [(String, f64); 3] {
     [results[0].clone(), results[1].clone(), results[2].clone()]
 }
 
+/// The scene of the image pair: a sphere on a floor under one light.
+const PAIR_SCENE: &str = r#"(
+    camera: (eye: (0, 1.2, 4), look_at: (0, 0.6, 0), fov: 40, width: 320, height: 240),
+    render: (mode: [Shadow], ambient: (0.05, 0.05, 0.05)),
+    materials: {"matte": (diffuse: (0.8, 0.8, 0.8), specular: (0, 0, 0))},
+    lights: [Point(position: (2, 4, 3))],
+    objects: [Plane(material: "matte"), Sphere(center: (0, 0.7, 0), radius: 0.7, material: "matte")],
+)"#;
+
+/// Renders `PAIR_SCENE` the naive way: f32, schoolbook sphere, shadow rays
+/// from the raw hit point with no offset. Returns 8-bit sRGB.
+fn naive_render(scene: &rtx::scene::Scene) -> Vec<u8> {
+    let (width, height) = (scene.camera.width, scene.camera.height);
+    let light = to_f32(scene.lights[0].position);
+    let center = Vec3::new(0.0, 0.7, 0.0);
+    let nearest = |origin: Vec3, direction: Vec3| -> Option<(f32, Vec3)> {
+        let sphere = naive_sphere_f32(origin, direction, center, 0.7, 0.0);
+        let plane = (direction.y != 0.0)
+            .then(|| -origin.y / direction.y)
+            .filter(|t| *t > 0.0);
+        match (sphere, plane) {
+            (Some(s), Some(p)) if p < s => Some((p, Vec3::Y)),
+            (Some(s), _) => Some((s, (origin + direction * s - center).normalize())),
+            (None, Some(p)) => Some((p, Vec3::Y)),
+            (None, None) => None,
+        }
+    };
+    let mut rgb = Vec::with_capacity((width * height * 3) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let ray = scene.camera.primary_ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let (origin, direction) = (to_f32(ray.origin), to_f32(ray.direction));
+            let value = match nearest(origin, direction) {
+                None => 0.0,
+                Some((t, normal)) => {
+                    let point = origin + direction * t;
+                    let to_light = light - point;
+                    let distance = to_light.length();
+                    let l = to_light / distance;
+                    let lit = match nearest(point, l) {
+                        Some((blocker, _)) => blocker >= distance,
+                        None => true,
+                    };
+                    0.05 * 0.8 + if lit { 0.8 * normal.dot(l).max(0.0) } else { 0.0 }
+                }
+            };
+            let byte = rtx::color::encode_srgb8(f64::from(value));
+            rgb.extend_from_slice(&[byte, byte, byte]);
+        }
+    }
+    rgb
+}
+
+/// Writes the naive and the rtx image of `PAIR_SCENE` into `folder`.
+fn write_image_pair(folder: &std::path::Path) {
+    let scene = load_scene_text(PAIR_SCENE, "pair.ron", &SceneOverrides::default())
+        .expect("valid")
+        .scene;
+    let naive = naive_render(&scene);
+    let options = rtx::render::RenderOptions {
+        threads: Some(1),
+        ..Default::default()
+    };
+    let (framebuffer, _) = rtx::render::render(&scene, &options, &|| {}).expect("render");
+    for (name, rgb) in [
+        ("stability_naive_f32.png", naive),
+        ("stability_rtx.png", framebuffer.to_srgb8()),
+    ] {
+        let path = folder.join(name);
+        rtx::output::write_image_atomically(&path, scene.camera.width, scene.camera.height, &rgb, None)
+            .expect("write");
+        println!("wrote {}", path.display());
+    }
+}
+
 fn main() {
+    if let Some(folder) = std::env::args().nth(1) {
+        write_image_pair(std::path::Path::new(&folder));
+        return;
+    }
     println!("## Self-shadowing (acne) and light leaks on a sphere, 20,000 shading points\n");
     println!(
         "| scale | variant | acne (self-hit < 1e-6 r) | leaks (blocker of radius 2e-4 r, 5e-4 r away, missed) |"
