@@ -175,15 +175,12 @@ impl Sweep<'_> {
         reference: &Framebuffer,
     ) -> Result<(SweepResult, Framebuffer), RenderError> {
         let variant = with_sampling(scene, sampling, 0);
-        let mut times = Vec::new();
-        let mut last = None;
-        for _ in 0..self.options.runs.max(3) {
-            let (image, stats) = self.render_once(&variant)?;
-            times.push(stats.seconds);
-            last = Some((image, stats));
+        let (image, stats) = self.render_once(&variant)?;
+        let mut times = vec![stats.seconds];
+        for _ in 1..self.options.runs.max(3) {
+            times.push(self.render_once(&variant)?.1.seconds);
         }
         times.sort_by(f64::total_cmp);
-        let (image, stats) = last.expect("at least one run");
         let counts = stats.counts;
         let result = SweepResult {
             method: method.to_string(),
