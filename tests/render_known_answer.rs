@@ -90,3 +90,56 @@ fn phong_highlight_peaks_where_the_mirror_direction_meets_the_eye() {
         image.pixel(50, 50).x
     );
 }
+
+/// Beer's law inside a dielectric: an index-1 sphere (no bending, no
+/// reflection) of absorption sigma in front of a white background. The
+/// central ray crosses the diameter 2r, so the centre pixel is exactly
+/// `exp(-sigma * 2r)` of the background.
+#[test]
+fn absorption_inside_a_dielectric_follows_beers_law() {
+    let scene = load(
+        r#"(
+        camera: (eye: (0, 0, 5), look_at: (0, 0, 0), fov: 30, width: 3, height: 3),
+        render: (mode: [Refraction], background: (1, 1, 1)),
+        materials: {"ink": (refractive_index: 1, diffuse: (0, 0, 0), ambient: (0, 0, 0), specular: (0, 0, 0),
+                            absorption: (0.5, 0.25, 0))},
+        objects: [Sphere(radius: 1, material: "ink")],
+    )"#,
+    )
+    .scene;
+    let (image, _) = render_with_threads(&scene, 1);
+    let centre = image.pixel(1, 1);
+    let expected = [(-0.5f64 * 2.0).exp(), (-0.25f64 * 2.0).exp(), 1.0];
+    for (got, want) in [centre.x, centre.y, centre.z].into_iter().zip(expected) {
+        assert!((got - want).abs() < 1e-12, "{centre} != {expected:?}");
+    }
+}
+
+/// The report's distance attenuation of non-mirror reflections: a floor of
+/// reflectivity 1 and falloff k seen straight down reflects the ambient-lit
+/// ceiling 2 units above it: `ceiling * exp(-k * 2)`.
+#[test]
+fn reflection_fades_with_the_reflected_rays_length() {
+    let scene = load(
+        r#"(
+        camera: (eye: (0, 1, 0), look_at: (0, 0, 0), up: (0, 0, -1), fov: 10, width: 1, height: 1),
+        render: (mode: [Reflection], ambient: (1, 1, 1)),
+        materials: {
+            "floor": (diffuse: (0, 0, 0), ambient: (0, 0, 0), specular: (0, 0, 0), reflectivity: 1, reflection_falloff: 0.3),
+            "ceiling": (diffuse: (0, 0, 0), ambient: (0.6, 0.6, 0.6), specular: (0, 0, 0)),
+        },
+        objects: [Plane(material: "floor"), Plane(point: (0, 2, 0), normal: (0, -1, 0), material: "ceiling")],
+    )"#,
+    )
+    .scene;
+    // The camera ray starts at y = 1, so it hits the ceiling only after the
+    // floor: floor (0) + 1 * exp(-0.3 * 2) * ceiling (0.6).
+    let (image, stats) = render_with_threads(&scene, 1);
+    assert_eq!(stats.counts.reflection, 1);
+    let expected = 0.6 * (-0.3f64 * 2.0).exp();
+    assert!(
+        (image.pixel(0, 0).x - expected).abs() < 1e-12,
+        "{} != {expected}",
+        image.pixel(0, 0).x
+    );
+}
