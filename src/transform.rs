@@ -93,6 +93,14 @@ impl Transform {
         (self.normal_world_from_object * normal).normalize()
     }
 
+    /// An upper bound on the world-space length of an object-space vector
+    /// of length `length` (the linear part's Frobenius norm bounds its
+    /// largest stretch).
+    pub fn length_bound_to_world(&self, length: f64) -> f64 {
+        let m = self.world_from_object.matrix3;
+        length * (m.x_axis.length_squared() + m.y_axis.length_squared() + m.z_axis.length_squared()).sqrt()
+    }
+
     /// The world-space error bound of a point mapped from object space: the
     /// object-space error magnified by the linear part, plus the rounding of
     /// the mapping itself.

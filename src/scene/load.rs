@@ -804,12 +804,7 @@ impl Validator<'_> {
         });
         let element = elements.len() - 1;
         let mut add = |shape: Shape, material: usize| {
-            primitives.push(Primitive {
-                shape,
-                transform,
-                material,
-                element,
-            })
+            primitives.push(Primitive::new(shape, transform, material, element))
         };
         match object {
             ObjectDescription::Sphere(d) => {
@@ -879,12 +874,7 @@ impl Validator<'_> {
                             normal,
                             radius: surface.radius_at(y),
                         };
-                        primitives.push(Primitive {
-                            shape: Shape::Disc(cap),
-                            transform,
-                            material: cap_material,
-                            element,
-                        });
+                        primitives.push(Primitive::new(Shape::Disc(cap), transform, cap_material, element));
                     }
                 }
             }

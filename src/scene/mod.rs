@@ -76,6 +76,65 @@ pub struct Primitive {
     pub material: usize,
     /// Index into [`Scene::elements`].
     pub element: usize,
+    /// For transformed bounded shapes: a world-space sphere around the
+    /// shape, tested first so most rays skip the transform.
+    bound: Option<BoundingSphere>,
+}
+
+/// A conservative sphere around a primitive.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct BoundingSphere {
+    center: DVec3,
+    radius: f64,
+}
+
+impl BoundingSphere {
+    /// False only when the ray certainly misses the sphere within
+    /// `(0, t_max)`. The radius carries a relative margin, so rounding here
+    /// can only let more rays through, never fewer.
+    #[inline]
+    fn may_hit(&self, ray: &Ray) -> bool {
+        let f = ray.origin - self.center;
+        let a = ray.direction.length_squared();
+        let h = f.dot(ray.direction);
+        let radius_squared = self.radius * self.radius;
+        let outside = f.length_squared() > radius_squared;
+        if outside && h > 0.0 {
+            return false;
+        }
+        let closest_squared = (f - ray.direction * (h / a)).length_squared();
+        if closest_squared > radius_squared {
+            return false;
+        }
+        // Entry distance (along a unit direction: (-h - sqrt(...)) / a).
+        let entry = (-h - (a * (radius_squared - closest_squared)).max(0.0).sqrt()) / a;
+        !(outside && entry > ray.t_max)
+    }
+}
+
+impl Primitive {
+    /// A primitive, with the bounding sphere it earns when transformed.
+    pub fn new(shape: Shape, transform: Option<Transform>, material: usize, element: usize) -> Primitive {
+        /// Relative margin on the bound; far above any rounding in it.
+        const BOUND_MARGIN: f64 = 1e-6;
+        let bound = transform.as_ref().and_then(|t| {
+            let (center, radius) = shape.bounding_sphere()?;
+            let world_center = t.point_to_world(center);
+            let world_radius = t.length_bound_to_world(radius);
+            let magnitude = crate::ray::max_abs_component(world_center) + world_radius;
+            Some(BoundingSphere {
+                center: world_center,
+                radius: world_radius * (1.0 + BOUND_MARGIN) + magnitude * BOUND_MARGIN,
+            })
+        });
+        Primitive {
+            shape,
+            transform,
+            material,
+            element,
+            bound,
+        }
+    }
 }
 
 /// A hit on a primitive, in world space.
@@ -91,6 +150,11 @@ pub struct SurfaceHit {
 impl Primitive {
     #[inline]
     fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
+        if let Some(bound) = &self.bound {
+            if !bound.may_hit(ray) {
+                return None;
+            }
+        }
         match &self.transform {
             None => self.shape.nearest_hit_distance(ray),
             Some(transform) => self.shape.nearest_hit_distance(&transform.ray_to_object(ray)),

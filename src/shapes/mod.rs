@@ -54,6 +54,25 @@ impl Shape {
         }
     }
 
+    /// A sphere (centre, radius) enclosing the shape in object space;
+    /// `None` for the unbounded plane.
+    pub fn bounding_sphere(&self) -> Option<(glam::DVec3, f64)> {
+        match self {
+            Shape::Sphere(s) => Some((s.center, s.radius)),
+            Shape::Plane(_) => None,
+            Shape::Rectangle(s) => Some((s.center, s.half_diagonal())),
+            Shape::Disc(s) => Some((s.center, s.radius)),
+            Shape::HyperboloidSurface(s) => {
+                let half_height = 0.5 * (s.y_max - s.y_min);
+                let widest = s.radius_at(s.y_min).max(s.radius_at(s.y_max));
+                Some((
+                    glam::DVec3::new(0.0, 0.5 * (s.y_min + s.y_max), 0.0),
+                    widest.hypot(half_height),
+                ))
+            }
+        }
+    }
+
     /// Texture coordinates of an object-space point on the shape; see
     /// `docs/scene-format.md` for each shape's mapping.
     pub fn texture_coordinates(&self, point: glam::DVec3) -> glam::DVec2 {

@@ -14,6 +14,8 @@ pub struct Rectangle {
     /// Dual vectors: `dual_u . (p - center)` is the `s` coordinate of `p`.
     dual_u: DVec3,
     dual_v: DVec3,
+    /// Half the longer diagonal: the radius of a sphere around it.
+    half_diagonal: f64,
 }
 
 impl Rectangle {
@@ -32,7 +34,12 @@ impl Rectangle {
             normal,
             dual_u: perpendicular_to_v / edge_u.dot(perpendicular_to_v),
             dual_v: perpendicular_to_u / edge_v.dot(perpendicular_to_u),
+            half_diagonal: 0.5 * (edge_u + edge_v).length().max((edge_u - edge_v).length()),
         })
+    }
+
+    pub fn half_diagonal(&self) -> f64 {
+        self.half_diagonal
     }
 
     #[inline]
