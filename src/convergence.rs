@@ -106,6 +106,13 @@ pub struct ConvergenceReport {
     pub early_exit: Vec<EarlyExitEffect>,
 }
 
+/// "hard" or the shadow-ray count, for tables.
+fn shadow_rays_label(sampling: &SamplingSettings) -> String {
+    sampling
+        .soft_shadow_rays
+        .map_or("hard".to_string(), |n| n.to_string())
+}
+
 fn with_sampling(scene: &Scene, sampling: SamplingSettings, seed_offset: u64) -> Scene {
     let mut variant = scene.clone();
     variant.sampling = sampling;
@@ -367,9 +374,7 @@ impl ConvergenceReport {
                 r.method,
                 r.sampling.sampler.name(),
                 r.sampling.samples_per_pixel,
-                r.sampling
-                    .soft_shadow_rays
-                    .map_or("hard".to_string(), |n| n.to_string()),
+                shadow_rays_label(&r.sampling),
                 r.sampling.early_exit,
                 r.seconds,
                 r.metrics.rmse,
@@ -436,9 +441,7 @@ impl ConvergenceReport {
                 "| {} | {} | {} | {:.4} | {:.3e} | {:.2} | {:.3e} | {:.3e} | {:.3} | {:.1} | {} |",
                 r.method,
                 r.sampling.samples_per_pixel,
-                r.sampling
-                    .soft_shadow_rays
-                    .map_or("hard".to_string(), |n| n.to_string()),
+                shadow_rays_label(&r.sampling),
                 r.seconds,
                 r.metrics.rmse,
                 r.metrics.psnr,
@@ -498,9 +501,7 @@ impl ConvergenceReport {
                         "| {target} | {}, {} spp, shadow rays {} | {:.4} | {:.3e} |",
                         r.method,
                         r.sampling.samples_per_pixel,
-                        r.sampling
-                            .soft_shadow_rays
-                            .map_or("hard".to_string(), |n| n.to_string()),
+                        shadow_rays_label(&r.sampling),
                         r.seconds,
                         r.metrics.rmse
                     );
