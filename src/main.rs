@@ -167,6 +167,15 @@ fn parse_crop(text: &str) -> Result<PixelRect, String> {
     }
 }
 
+/// `println!` that does not panic when stdout is closed (`rtx diff a b | head`):
+/// the output is informational, so a vanished reader is not an error.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 fn parse_mode_flag(name: &str) -> Result<ModeFlag, String> {
     ModeFlag::from_name(name).ok_or_else(|| {
         let names: Vec<&str> = ModeFlag::ALL.iter().map(|f| f.name()).collect();
@@ -247,33 +256,33 @@ fn run_diff(args: DiffArgs) -> ExitCode {
     } else {
         given
     };
-    println!("{}", metrics.summary());
+    say!("{}", metrics.summary());
     if let Some(output) = &args.output {
         if let Err(error) = write_image_atomically(output, heat.width(), heat.height(), heat.as_raw(), None) {
             eprintln!("rtx: {error}");
             return ExitCode::from(1);
         }
-        println!("difference image: {}", output.display());
+        say!("difference image: {}", output.display());
     }
     if expected_provenance != actual_provenance {
         let describe = |p: &Option<Provenance>| {
             p.as_ref()
                 .map_or("none recorded".to_string(), ToString::to_string)
         };
-        println!("provenance differs:");
-        println!("  expected: {}", describe(&expected_provenance));
-        println!("  actual:   {}", describe(&actual_provenance));
+        say!("provenance differs:");
+        say!("  expected: {}", describe(&expected_provenance));
+        say!("  actual:   {}", describe(&actual_provenance));
         if let (Some(e), Some(a)) = (&expected_provenance, &actual_provenance) {
-            println!("  changed:  {}", e.differences(a).join(", "));
+            say!("  changed:  {}", e.differences(a).join(", "));
         }
     }
     let violations = tolerance.violations(&metrics);
     if violations.is_empty() {
-        println!("within tolerance");
+        say!("within tolerance");
         ExitCode::SUCCESS
     } else {
         for violation in &violations {
-            println!("beyond tolerance: {violation}");
+            say!("beyond tolerance: {violation}");
         }
         ExitCode::from(1)
     }
@@ -283,7 +292,7 @@ fn run_check(scene: &Path) -> anyhow::Result<()> {
     let loaded = load_scene_file(scene, &SceneOverrides::default())?;
     print_warnings(&loaded);
     let s = &loaded.scene;
-    println!(
+    say!(
         "{}: ok ({} primitives, {} materials, {} lights, {}x{})",
         scene.display(),
         s.primitives.len(),
@@ -354,7 +363,7 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
                 scene.texture_memory_bytes() as f64 / 1024.0
             ));
         }
-        println!("{line}");
+        say!("{line}");
     }
     Ok(())
 }
@@ -407,10 +416,10 @@ fn run_converge(args: ConvergeArgs) -> anyhow::Result<()> {
     if !args.quiet {
         for (method, slope) in report.slopes() {
             let slope = slope.map_or("n/a".to_string(), |s| format!("{s:.2}"));
-            println!("{method}: slope of log RMSE against log seconds {slope}");
+            say!("{method}: slope of log RMSE against log seconds {slope}");
         }
         for path in written {
-            println!("wrote {}", path.display());
+            say!("wrote {}", path.display());
         }
     }
     Ok(())

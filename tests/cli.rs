@@ -378,3 +378,34 @@ fn diff_reports_metrics_writes_a_heat_map_and_exits_by_tolerance() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(text(&missing).contains("nope.png"));
 }
+
+#[test]
+fn closed_stdout_does_not_make_rtx_panic() {
+    // `rtx diff a b | head -0`: the reader is gone before rtx prints.
+    let dir = scratch_dir("cli-pipe");
+    let out = dir.join("a.png");
+    let scene = scenes_dir().join("minimal.ron");
+    let rendered = rtx(&[
+        "render",
+        path_str(&scene),
+        "-o",
+        path_str(&out),
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "-q",
+    ]);
+    assert!(rendered.status.success());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rtx"))
+        .args(["diff", path_str(&out), path_str(&out)])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    drop(child.stdout.take());
+    let output = child.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(output.status.code(), Some(0));
+}
