@@ -28,6 +28,10 @@ use crate::scene::{SamplingSettings, Scene};
 pub const SWEPT_SAMPLES_PER_PIXEL: [u32; 5] = [1, 4, 16, 36, 64];
 /// The soft-shadow levels swept (the report's Low, High, Extreme).
 pub const SWEPT_SHADOW_RAYS: [u32; 3] = [10, 50, 500];
+/// Linear difference between the converged soft shadow and the hard one
+/// above which a pixel counts as penumbra (far below one 8-bit step, far
+/// above rounding).
+pub const PENUMBRA_THRESHOLD: f64 = 1e-9;
 /// Most shadow rays per query in the anti-aliasing reference.
 pub const REFERENCE_SHADOW_RAYS_CAP: u32 = 64;
 
@@ -277,7 +281,7 @@ pub fn run_convergence(
             .pixels
             .iter()
             .zip(&hard.pixels)
-            .map(|(soft, hard)| (*soft - *hard).abs().max_element() > 1e-9)
+            .map(|(soft, hard)| (*soft - *hard).abs().max_element() > PENUMBRA_THRESHOLD)
             .collect();
         let mut images = Vec::new();
         for early in [true, false] {
