@@ -26,24 +26,24 @@ fn path_str(path: &Path) -> &str {
     path.to_str().expect("utf-8 path")
 }
 
+/// `rtx render SCENE -o OUT` followed by `extra` arguments.
+fn render(scene: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["render", path_str(scene), "-o", path_str(out)];
+    args.extend_from_slice(extra);
+    rtx(&args)
+}
+
 #[test]
 fn render_writes_bmp_and_png_of_the_requested_size() {
     let dir = scratch_dir("cli-render");
     let scene = scenes_dir().join("hyperboloid.ron");
     for name in ["out.bmp", "out.png"] {
         let out = dir.join(name);
-        let output = rtx(&[
-            "render",
-            path_str(&scene),
-            "-o",
-            path_str(&out),
-            "--width",
-            "64",
-            "--height",
-            "48",
-            "--threads",
-            "2",
-        ]);
+        let output = render(
+            &scene,
+            &out,
+            &["--width", "64", "--height", "48", "--threads", "2"],
+        );
         assert!(output.status.success(), "{}", text(&output));
         let image = image::open(&out).expect("a valid image").to_rgb8();
         assert_eq!(image.dimensions(), (64, 48));
@@ -60,7 +60,7 @@ fn broken_scene_exits_2_with_line_and_column_and_writes_nothing() {
     let scene = dir.join("broken.ron");
     std::fs::write(&scene, "(\n  objects: [\n    Sphere(radius: 1,, ),\n  ],\n)").expect("write");
     let out = dir.join("out.png");
-    let output = rtx(&["render", path_str(&scene), "-o", path_str(&out)]);
+    let output = render(&scene, &out, &[]);
     assert_eq!(output.status.code(), Some(2), "{}", text(&output));
     assert!(text(&output).contains("broken.ron:3:"), "{}", text(&output));
     assert!(!out.exists());
@@ -73,7 +73,7 @@ fn invalid_scene_keeps_an_existing_output_file_intact() {
     std::fs::write(&scene, "(objects: [Sphere(radius: -1)])").expect("write");
     let out = dir.join("previous.png");
     std::fs::write(&out, b"previous contents").expect("write");
-    let output = rtx(&["render", path_str(&scene), "-o", path_str(&out)]);
+    let output = render(&scene, &out, &[]);
     assert_eq!(output.status.code(), Some(2));
     assert!(text(&output).contains("objects[0].radius"), "{}", text(&output));
     assert_eq!(std::fs::read(&out).expect("still there"), b"previous contents");
@@ -90,7 +90,7 @@ fn unknown_output_extension_is_refused_before_rendering() {
     let dir = scratch_dir("cli-ext");
     let out = dir.join("out.jpg");
     let scene = scenes_dir().join("minimal.ron");
-    let output = rtx(&["render", path_str(&scene), "-o", path_str(&out)]);
+    let output = render(&scene, &out, &[]);
     assert_eq!(output.status.code(), Some(2));
     assert!(text(&output).contains(".png or .bmp"), "{}", text(&output));
     assert!(!out.exists());
@@ -101,16 +101,7 @@ fn unwritable_output_exits_1_without_leftovers() {
     let dir = scratch_dir("cli-unwritable");
     let out = dir.join("missing-folder").join("out.png");
     let scene = scenes_dir().join("minimal.ron");
-    let output = rtx(&[
-        "render",
-        path_str(&scene),
-        "-o",
-        path_str(&out),
-        "--width",
-        "8",
-        "--height",
-        "8",
-    ]);
+    let output = render(&scene, &out, &["--width", "8", "--height", "8"]);
     assert_eq!(output.status.code(), Some(1), "{}", text(&output));
     assert!(!out.exists());
 }
@@ -146,34 +137,27 @@ fn mode_switches_change_what_is_traced() {
     let dir = scratch_dir("cli-modes");
     let out = dir.join("out.png");
     let scene = scenes_dir().join("hyperboloid.ron");
-    let output = rtx(&[
-        "render",
-        path_str(&scene),
-        "-o",
-        path_str(&out),
-        "--width",
-        "32",
-        "--height",
-        "24",
-        "--disable",
-        "shadow",
-        "--disable",
-        "reflection",
-    ]);
+    let output = render(
+        &scene,
+        &out,
+        &[
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "--disable",
+            "shadow",
+            "--disable",
+            "reflection",
+        ],
+    );
     assert!(output.status.success(), "{}", text(&output));
     let summary = text(&output);
     assert!(
         summary.contains(" 0 shadow") && summary.contains(" 0 reflection"),
         "{summary}"
     );
-    let bad = rtx(&[
-        "render",
-        path_str(&scene),
-        "-o",
-        path_str(&out),
-        "--enable",
-        "bogus",
-    ]);
+    let bad = render(&scene, &out, &["--enable", "bogus"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(text(&bad).contains("unknown mode flag"));
 }
@@ -183,17 +167,7 @@ fn quiet_prints_nothing_on_success() {
     let dir = scratch_dir("cli-quiet");
     let out = dir.join("out.bmp");
     let scene = scenes_dir().join("minimal.ron");
-    let output = rtx(&[
-        "render",
-        path_str(&scene),
-        "-o",
-        path_str(&out),
-        "--width",
-        "8",
-        "--height",
-        "8",
-        "--quiet",
-    ]);
+    let output = render(&scene, &out, &["--width", "8", "--height", "8", "--quiet"]);
     assert!(output.status.success());
     assert!(
         output.stdout.is_empty() && output.stderr.is_empty(),
@@ -243,23 +217,23 @@ fn spp_sampler_and_crop_flags_reach_the_render() {
     let dir = scratch_dir("cli-sampling");
     let out = dir.join("crop.png");
     let scene = scenes_dir().join("soft_shadow.ron");
-    let output = rtx(&[
-        "render",
-        path_str(&scene),
-        "-o",
-        path_str(&out),
-        "--width",
-        "40",
-        "--height",
-        "30",
-        "--spp",
-        "4",
-        "--sampler",
-        "sobol",
-        "--crop",
-        "5,6,20,10",
-        "--no-early-exit",
-    ]);
+    let output = render(
+        &scene,
+        &out,
+        &[
+            "--width",
+            "40",
+            "--height",
+            "30",
+            "--spp",
+            "4",
+            "--sampler",
+            "sobol",
+            "--crop",
+            "5,6,20,10",
+            "--no-early-exit",
+        ],
+    );
     assert!(output.status.success(), "{}", text(&output));
     assert!(
         text(&output).contains("4 spp, noise (RMS standard error, from sample variance)"),
@@ -268,18 +242,11 @@ fn spp_sampler_and_crop_flags_reach_the_render() {
     );
     let image = image::open(&out).expect("png").to_rgb8();
     assert_eq!(image.dimensions(), (20, 10));
-    let outside = rtx(&[
-        "render",
-        path_str(&scene),
-        "-o",
-        path_str(&out),
-        "--width",
-        "40",
-        "--height",
-        "30",
-        "--crop",
-        "30,0,20,10",
-    ]);
+    let outside = render(
+        &scene,
+        &out,
+        &["--width", "40", "--height", "30", "--crop", "30,0,20,10"],
+    );
     assert_eq!(outside.status.code(), Some(2), "{}", text(&outside));
     assert!(text(&outside).contains("does not fit"));
 }
@@ -294,7 +261,7 @@ fn missing_texture_exits_2_and_writes_no_image() {
     )
     .expect("write");
     let out = dir.join("out.png");
-    let output = rtx(&["render", path_str(&scene), "-o", path_str(&out)]);
+    let output = render(&scene, &out, &[]);
     assert_eq!(output.status.code(), Some(2), "{}", text(&output));
     assert!(
         text(&output).contains("materials.m.texture.path"),
@@ -385,17 +352,7 @@ fn closed_stdout_does_not_make_rtx_panic() {
     let dir = scratch_dir("cli-pipe");
     let out = dir.join("a.png");
     let scene = scenes_dir().join("minimal.ron");
-    let rendered = rtx(&[
-        "render",
-        path_str(&scene),
-        "-o",
-        path_str(&out),
-        "--width",
-        "8",
-        "--height",
-        "8",
-        "-q",
-    ]);
+    let rendered = render(&scene, &out, &["--width", "8", "--height", "8", "-q"]);
     assert!(rendered.status.success());
     let mut child = Command::new(env!("CARGO_BIN_EXE_rtx"))
         .args(["diff", path_str(&out), path_str(&out)])
