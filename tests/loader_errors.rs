@@ -280,6 +280,23 @@ fn unused_material_and_dark_light_are_warnings_not_errors() {
 }
 
 #[test]
+fn light_inside_a_capped_hyperboloid_is_a_warning_but_not_inside_an_open_one() {
+    let warns = |caps: &str| {
+        load_scene_text(
+            &format!("(lights: [Point(position: (0, 2, 0))], objects: [Hyperboloid(caps: {caps}, transform: (translate: (0, 2, 0)))])"),
+            "warn.ron",
+            &SceneOverrides::default(),
+        )
+        .expect("loads")
+        .warnings
+        .iter()
+        .any(|w| w.path == "lights[0].position")
+    };
+    assert!(warns("true"));
+    assert!(!warns("false"));
+}
+
+#[test]
 fn light_inside_an_opaque_sphere_is_a_warning() {
     let loaded = load_scene_text(
         "(lights: [Point(position: (0, 0, 0))], objects: [Sphere(radius: 2)])",

@@ -267,14 +267,26 @@ impl Scene {
     /// Whether `point` lies inside a closed, opaque primitive.
     pub fn inside_opaque_solid(&self, point: DVec3) -> Option<usize> {
         self.primitives.iter().position(|primitive| {
-            let opaque = !self.materials[primitive.material].is_dielectric();
             let local = match &primitive.transform {
                 Some(t) => t.point_to_object(point),
                 None => point,
             };
+            let opaque = !self.materials[primitive.material].is_dielectric();
             opaque
                 && match primitive.shape {
                     Shape::Sphere(s) => (local - s.center).length() < s.radius,
+                    // Closed only with both caps, which come from the same element.
+                    Shape::HyperboloidSurface(h) => {
+                        let caps = self
+                            .primitives
+                            .iter()
+                            .filter(|p| p.element == primitive.element && matches!(p.shape, Shape::Disc(_)))
+                            .count();
+                        caps == 2
+                            && local.y > h.y_min
+                            && local.y < h.y_max
+                            && local.x.hypot(local.z) < h.radius_at(local.y)
+                    }
                     _ => false,
                 }
         })
