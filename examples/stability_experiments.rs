@@ -68,23 +68,27 @@ fn to_f32(v: DVec3) -> Vec3 {
 /// variant: returns (acne fraction, leak fraction), or `None` when no camera
 /// ray hits the sphere at all (every hit closer than the epsilon).
 fn naive_shadow_rates(scale: f64, use_f32: bool, epsilon: f64) -> Option<(f64, f64)> {
+    // The variant's sphere test, in f32 or f64, as one function.
+    let naive_hit = |origin: DVec3, direction: DVec3, center: DVec3, radius: f64| -> Option<f64> {
+        if use_f32 {
+            naive_sphere_f32(
+                to_f32(origin),
+                to_f32(direction),
+                to_f32(center),
+                radius as f32,
+                epsilon as f32,
+            )
+            .map(f64::from)
+        } else {
+            naive_sphere_f64(origin, direction, center, radius, epsilon)
+        }
+    };
     let center = DVec3::splat(0.3 * scale);
     let (mut acne, mut leaks, mut tested) = (0u32, 0u32, 0u32);
     for i in 0..20_000 {
         let from = center + direction(i) * (8.0 * scale);
         let towards_center = (center - from).normalize();
-        let hit = if use_f32 {
-            naive_sphere_f32(
-                to_f32(from),
-                to_f32(towards_center),
-                to_f32(center),
-                scale as f32,
-                epsilon as f32,
-            )
-            .map(f64::from)
-        } else {
-            naive_sphere_f64(from, towards_center, center, scale, epsilon)
-        };
+        let hit = naive_hit(from, towards_center, center, scale);
         let Some(t) = hit else { continue };
         let point = from + towards_center * t;
         let normal = (point - center).normalize();
@@ -94,18 +98,7 @@ fn naive_shadow_rates(scale: f64, use_f32: bool, epsilon: f64) -> Option<(f64, f
         }
         tested += 1;
         // Acne: the sphere blocks its own shadow ray right at the start.
-        let again = if use_f32 {
-            naive_sphere_f32(
-                to_f32(point),
-                to_f32(light_direction),
-                to_f32(center),
-                scale as f32,
-                epsilon as f32,
-            )
-            .map(f64::from)
-        } else {
-            naive_sphere_f64(point, light_direction, center, scale, epsilon)
-        };
+        let again = naive_hit(point, light_direction, center, scale);
         if again.is_some_and(|t| t < 1e-6 * scale)
             || (epsilon == 0.0 && again.is_some_and(|t| t < 1e-3 * scale))
         {
@@ -113,18 +106,7 @@ fn naive_shadow_rates(scale: f64, use_f32: bool, epsilon: f64) -> Option<(f64, f
         }
         // Leak: a small blocker 5e-4 * scale along the shadow ray is missed.
         let blocker = point + light_direction * (5e-4 * scale);
-        let blocked = if use_f32 {
-            naive_sphere_f32(
-                to_f32(point),
-                to_f32(light_direction),
-                to_f32(blocker),
-                (2e-4 * scale) as f32,
-                epsilon as f32,
-            )
-            .is_some()
-        } else {
-            naive_sphere_f64(point, light_direction, blocker, 2e-4 * scale, epsilon).is_some()
-        };
+        let blocked = naive_hit(point, light_direction, blocker, 2e-4 * scale).is_some();
         if !blocked {
             leaks += 1;
         }
