@@ -106,6 +106,10 @@ const SNAPSHOTS: &[Snapshot] = &[
         scene: "texture_galaxy",
         spp: None,
     },
+    Snapshot {
+        scene: "hyperboloid",
+        spp: None,
+    },
 ];
 
 fn manifest_dir() -> PathBuf {
