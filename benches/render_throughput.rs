@@ -28,7 +28,7 @@ fn main() {
         ..SceneOverrides::default()
     };
     let scene = match load_scene_file(&scene_path, &overrides) {
-        Ok(loaded) => loaded.scene,
+        Ok(loaded) => loaded,
         Err(error) => {
             eprintln!("{error}");
             std::process::exit(2);
@@ -48,10 +48,10 @@ fn main() {
             threads: Some(threads),
             ..RenderOptions::default()
         };
-        let _warm_up = render(&scene, &options, &|| {});
+        let _warm_up = render(&scene.world, &scene.settings, &options, &|| {});
         let mut samples: Vec<(f64, u64)> = (0..runs)
             .map(|_| {
-                let (_, stats) = render(&scene, &options, &|| {}).expect("render");
+                let (_, stats) = render(&scene.world, &scene.settings, &options, &|| {}).expect("render");
                 (stats.seconds, stats.counts.total())
             })
             .collect();

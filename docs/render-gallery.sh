@@ -5,9 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-scenes=(aa_00 aa_04 aa_16 aa_36 hyperboloid_01 hyperboloid_02 reflect_00 reflect_01 reflect_02
-        refract_01_water refract_02_glass refract_03_diamond shadow_hard shadow_soft_01_low
-        shadow_soft_02_extreme_ssaa16 texture_galaxy)
+# The gallery is scenes/gallery.txt (first column; `#` starts a comment),
+# the same list the snapshot tests check.
+mapfile -t scenes < <(sed -e 's/#.*//' scenes/gallery.txt | awk 'NF { print $1 }')
 
 cargo build --release --quiet
 machine="$(nproc) cores, $(lscpu | sed -n 's/^Model name: *//p' | head -n 1), $(rustc --version)"

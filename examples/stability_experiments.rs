@@ -10,7 +10,7 @@
 use std::time::Instant;
 
 use glam::{DVec3, Vec3};
-use rtx::ray::Ray;
+use rtx::geometry::ray::Ray;
 use rtx::scene::{SceneOverrides, load_scene_text};
 
 /// R2 sequence on the sphere, as in the tests.
@@ -133,12 +133,14 @@ fn rtx_shadow_rates(scale: f64) -> (f64, f64) {
             &SceneOverrides::default(),
         )
         .expect("valid")
-        .scene
     };
     let scene = sphere(center, scale);
     for i in 0..20_000 {
         let from = center + direction(i) * (8.0 * scale);
-        let Some(hit) = scene.intersect(&Ray::new(from, (center - from).normalize())) else {
+        let Some(hit) = scene
+            .world
+            .intersect(&Ray::new(from, (center - from).normalize()))
+        else {
             continue;
         };
         let normal = hit.point.normal;
@@ -151,6 +153,7 @@ fn rtx_shadow_rates(scale: f64) -> (f64, f64) {
             .point
             .spawn_ray_towards(hit.point.position + light_direction * (20.0 * scale));
         if scene
+            .world
             .intersect(&shadow_ray)
             .is_some_and(|b| b.distance < 1e-6 * scale)
         {
@@ -160,7 +163,7 @@ fn rtx_shadow_rates(scale: f64) -> (f64, f64) {
             hit.point.position + light_direction * (5e-4 * scale),
             2e-4 * scale,
         );
-        if !blocker.occluded(&shadow_ray) {
+        if !blocker.world.occluded(&shadow_ray) {
             leaks += 1;
         }
     }
@@ -184,8 +187,7 @@ fn far_sphere_disagreement(distance: f64, variant: &str) -> f64 {
         "experiment.ron",
         &SceneOverrides::default(),
     )
-    .expect("valid")
-    .scene;
+    .expect("valid");
     let (mut wrong, mut checked) = (0u32, 0u32);
     for i in 0..4000 {
         let rho = 2.0 * f64::from(i) / 4000.0;
@@ -197,7 +199,7 @@ fn far_sphere_disagreement(distance: f64, variant: &str) -> f64 {
         let hit = match variant {
             "f32 naive" => naive_sphere_f32(Vec3::ZERO, to_f32(d), to_f32(center), 1.0, 0.0).is_some(),
             "f64 naive" => naive_sphere_f64(DVec3::ZERO, d, center, 1.0, 0.0).is_some(),
-            _ => scene.intersect(&Ray::new(DVec3::ZERO, d)).is_some(),
+            _ => scene.world.intersect(&Ray::new(DVec3::ZERO, d)).is_some(),
         };
         checked += 1;
         if hit != (closest < 1.0) {
@@ -251,9 +253,9 @@ fn throughput() -> [(String, f64); 3] {
     let rays: Vec<DVec3> = (0..200_000).map(direction).collect();
     let mut results = Vec::new();
     for variant in ["f32 naive", "f64 naive", "rtx f64 precise"] {
-        let spheres: Vec<rtx::shapes::Sphere> = centers
+        let spheres: Vec<rtx::geometry::shapes::Sphere> = centers
             .iter()
-            .map(|c| rtx::shapes::Sphere {
+            .map(|c| rtx::geometry::shapes::Sphere {
                 center: *c,
                 radius: 1.0,
             })
@@ -307,9 +309,9 @@ const PAIR_SCENE: &str = r#"(
 
 /// Renders `PAIR_SCENE` the naive way: f32, schoolbook sphere, shadow rays
 /// from the raw hit point with no offset. Returns 8-bit sRGB.
-fn naive_render(scene: &rtx::scene::Scene) -> Vec<u8> {
-    let (width, height) = (scene.camera.width, scene.camera.height);
-    let light = to_f32(scene.lights[0].position);
+fn naive_render(scene: &rtx::scene::LoadedScene) -> Vec<u8> {
+    let (width, height) = (scene.settings.camera.width, scene.settings.camera.height);
+    let light = to_f32(scene.world.lights[0].position);
     let center = Vec3::new(0.0, 0.7, 0.0);
     let nearest = |origin: Vec3, direction: Vec3| -> Option<(f32, Vec3)> {
         let sphere = naive_sphere_f32(origin, direction, center, 0.7, 0.0);
@@ -326,7 +328,10 @@ fn naive_render(scene: &rtx::scene::Scene) -> Vec<u8> {
     let mut rgb = Vec::with_capacity((width * height * 3) as usize);
     for y in 0..height {
         for x in 0..width {
-            let ray = scene.camera.primary_ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let ray = scene
+                .settings
+                .camera
+                .primary_ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
             let (origin, direction) = (to_f32(ray.origin), to_f32(ray.direction));
             let value = match nearest(origin, direction) {
                 None => 0.0,
@@ -351,22 +356,27 @@ fn naive_render(scene: &rtx::scene::Scene) -> Vec<u8> {
 
 /// Writes the naive and the rtx image of `PAIR_SCENE` into `folder`.
 fn write_image_pair(folder: &std::path::Path) {
-    let scene = load_scene_text(PAIR_SCENE, "pair.ron", &SceneOverrides::default())
-        .expect("valid")
-        .scene;
+    let scene = load_scene_text(PAIR_SCENE, "pair.ron", &SceneOverrides::default()).expect("valid");
     let naive = naive_render(&scene);
     let options = rtx::render::RenderOptions {
         threads: Some(1),
         ..Default::default()
     };
-    let (framebuffer, _) = rtx::render::render(&scene, &options, &|| {}).expect("render");
+    let (framebuffer, _) =
+        rtx::render::render(&scene.world, &scene.settings, &options, &|| {}).expect("render");
     for (name, rgb) in [
         ("stability_naive_f32.png", naive),
         ("stability_rtx.png", framebuffer.to_srgb8()),
     ] {
         let path = folder.join(name);
-        rtx::output::write_image_atomically(&path, scene.camera.width, scene.camera.height, &rgb, None)
-            .expect("write");
+        rtx::output::write_image_atomically(
+            &path,
+            scene.settings.camera.width,
+            scene.settings.camera.height,
+            &rgb,
+            None,
+        )
+        .expect("write");
         println!("wrote {}", path.display());
     }
 }

@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use crate::ray::Ray;
+use crate::geometry::ray::Ray;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {

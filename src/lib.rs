@@ -1,28 +1,40 @@
 //! rtx: a declarative scene-file Whitted ray tracer.
 //!
-//! The pipeline is: scene text ([`scene::description`], what the file says)
-//! → validation ([`scene::load`]) → runtime [`scene::Scene`] (what the tracer
-//! needs) → [`render::render`] (parallel rows, one [`tracer`] core) →
-//! [`output::write_image_atomically`]. The `rtx` binary is a thin command
-//! line over these calls.
+//! Data flows one way, and the modules are the stages it passes through:
+//!
+//! ```text
+//! scene text ─▶ scene::description ─▶ scene::validate ─▶ world::World + render::RenderSettings
+//!                                         └─▶ scene::assets (files read once)
+//! World ─▶ accel (ray queries) ◀─ integrator (Whitted) ◀─ render (pixels, threads) ─▶ film ─▶ output
+//! ```
+//!
+//! - [`geometry`]: rays, transforms, bounds, shapes; depends on nothing.
+//! - [`accel`]: nearest-hit and any-hit queries over primitives.
+//! - [`shading`]: materials, Fresnel, lights, textures.
+//! - [`integrator`]: the colour along a camera ray.
+//! - [`sampling`]: deterministic sample patterns keyed by pixel and seed.
+//! - [`camera`], [`film`], [`render`]: the render loop and its settings.
+//! - [`output`], [`provenance`]: atomic image files that say where they
+//!   came from.
+//! - [`scene`]: scene files to a validated world.
+//! - [`analysis`]: metrics, `rtx diff`, `rtx converge`; built on top of
+//!   rendering, never called by it.
+//!
+//! `docs/architecture.md` has the rule for each folder and walk-throughs for
+//! adding a shape, a material or an output format. The `rtx` binary is a
+//! thin command line over these calls.
 
+pub mod accel;
+pub mod analysis;
 pub mod camera;
 pub mod color;
-pub mod convergence;
-pub mod image_diff;
-pub mod image_metrics;
-pub mod light;
-pub mod material;
+pub mod film;
+pub mod geometry;
+pub mod integrator;
 pub mod output;
-pub mod plot;
 pub mod provenance;
-pub mod quadratic;
-pub mod ray;
 pub mod render;
 pub mod sampling;
 pub mod scene;
-pub mod shapes;
-pub mod texture;
-pub mod tracer;
-pub mod transform;
-pub mod visibility;
+pub mod shading;
+pub mod world;

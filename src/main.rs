@@ -11,11 +11,11 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use rtx::convergence::{ConvergenceOptions, run_convergence};
-use rtx::image_diff::{DiffTolerance, diff_images, read_image};
+use rtx::analysis::convergence::{ConvergenceOptions, run_convergence};
+use rtx::analysis::diff::{DiffReport, DiffTolerance, diff_images, read_image};
 use rtx::output::{OutputError, OutputFormat, write_image_atomically};
 use rtx::provenance::Provenance;
-use rtx::render::{NoiseEstimate, PixelRect, RenderError, RenderOptions, RenderStats, render};
+use rtx::render::{PixelRect, RenderError, RenderOptions, render};
 use rtx::sampling::SamplerKind;
 use rtx::scene::description::ModeFlag;
 use rtx::scene::{LoadedScene, SceneError, SceneOverrides, load_scene_file};
@@ -102,13 +102,13 @@ struct DiffArgs {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Largest accepted RMSE (255 = 1).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_limit)]
     max_rmse: Option<f64>,
     /// Largest accepted channel difference in 8-bit steps.
     #[arg(long)]
     max_abs: Option<u8>,
     /// Largest accepted fraction of pixels differing by more than --pixel-threshold.
-    #[arg(long)]
+    #[arg(long, value_parser = parse_limit)]
     max_fraction: Option<f64>,
     /// Steps a pixel may differ by before it counts towards the fraction.
     #[arg(long, default_value_t = 0)]
@@ -128,12 +128,12 @@ struct ConvergeArgs {
     /// Override the image height.
     #[arg(long)]
     height: Option<u32>,
-    /// Samples per pixel of the reference.
-    #[arg(long, default_value_t = 256)]
+    /// Samples per pixel of the reference (2 to 65536).
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(2..=65_536))]
     reference_spp: u32,
-    /// Timed renders per setting (median reported; at least 3).
-    #[arg(long, default_value_t = 3)]
-    runs: usize,
+    /// Timed renders per setting, the median reported (3 to 1000).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(3..=1000))]
+    runs: u32,
     /// Worker threads.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     threads: Option<u32>,
@@ -149,6 +149,15 @@ fn parse_sampler(name: &str) -> Result<SamplerKind, String> {
         _ => Err(format!(
             "unknown sampler {name:?}; samplers are stratified, sobol"
         )),
+    }
+}
+
+/// A tolerance limit: a finite number, zero or more.
+fn parse_limit(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(value) if value.is_finite() && value >= 0.0 => Ok(value),
+        Ok(value) => Err(format!("must be a finite number >= 0, got {value}")),
+        Err(_) => Err(format!("expected a number, got {text:?}")),
     }
 }
 
@@ -246,17 +255,14 @@ fn run_diff(args: DiffArgs) -> ExitCode {
         Ok(result) => result,
         Err(error) => return failure(&error),
     };
-    let given = DiffTolerance {
+    let tolerance = DiffTolerance {
         max_rmse: args.max_rmse,
         max_abs: args.max_abs,
         max_fraction: args.max_fraction,
-    };
-    let tolerance = if given == DiffTolerance::default() {
-        DiffTolerance::EXACT
-    } else {
-        given
-    };
-    say!("{}", metrics.summary());
+    }
+    .or_exact();
+    let report = DiffReport::new(metrics, tolerance, expected_provenance, actual_provenance);
+    say!("{}", report.metrics.summary());
     if let Some(output) = &args.output {
         if let Err(error) = write_image_atomically(output, heat.width(), heat.height(), heat.as_raw(), None) {
             eprintln!("rtx: {error}");
@@ -264,26 +270,12 @@ fn run_diff(args: DiffArgs) -> ExitCode {
         }
         say!("difference image: {}", output.display());
     }
-    if expected_provenance != actual_provenance {
-        let describe = |p: &Option<Provenance>| {
-            p.as_ref()
-                .map_or("none recorded".to_string(), ToString::to_string)
-        };
-        say!("provenance differs:");
-        say!("  expected: {}", describe(&expected_provenance));
-        say!("  actual:   {}", describe(&actual_provenance));
-        if let (Some(e), Some(a)) = (&expected_provenance, &actual_provenance) {
-            say!("  changed:  {}", e.differences(a).join(", "));
-        }
+    for line in report.provenance_lines().iter().chain(&report.verdict_lines()) {
+        say!("{line}");
     }
-    let violations = tolerance.violations(&metrics);
-    if violations.is_empty() {
-        say!("within tolerance");
+    if report.within_tolerance() {
         ExitCode::SUCCESS
     } else {
-        for violation in &violations {
-            say!("beyond tolerance: {violation}");
-        }
         ExitCode::from(1)
     }
 }
@@ -291,15 +283,15 @@ fn run_diff(args: DiffArgs) -> ExitCode {
 fn run_check(scene: &Path) -> anyhow::Result<()> {
     let loaded = load_scene_file(scene, &SceneOverrides::default())?;
     print_warnings(&loaded);
-    let s = &loaded.scene;
+    let (world, camera) = (&loaded.world, &loaded.settings.camera);
     say!(
         "{}: ok ({} primitives, {} materials, {} lights, {}x{})",
         scene.display(),
-        s.primitives.len(),
-        s.materials.len(),
-        s.lights.len(),
-        s.camera.width,
-        s.camera.height
+        world.primitives.len(),
+        world.materials.len(),
+        world.lights.len(),
+        camera.width,
+        camera.height
     );
     Ok(())
 }
@@ -320,11 +312,11 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     };
     let loaded = load_scene_file(&args.scene, &overrides)?;
     print_warnings(&loaded);
-    let scene = &loaded.scene;
+    let (world, settings) = (&loaded.world, &loaded.settings);
 
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let progress = if show_progress {
-        let bar = ProgressBar::new(u64::from(scene.camera.height));
+        let bar = ProgressBar::new(u64::from(settings.camera.height));
         if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} rows  {elapsed} (eta {eta})") {
             bar.set_style(style);
         }
@@ -336,13 +328,14 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         threads: args.threads.map(|t| t as usize),
         crop: args.crop,
     };
-    let (framebuffer, stats) = render(scene, &options, &|| progress.inc(1)).context("render failed")?;
+    let (framebuffer, stats) =
+        render(world, settings, &options, &|| progress.inc(1)).context("render failed")?;
     progress.finish_and_clear();
 
     let provenance = Provenance::new(
         loaded.source_hash,
-        scene.seed,
-        scene.sampling.samples_per_pixel,
+        settings.seed,
+        settings.sampling.samples_per_pixel,
         framebuffer.width,
         framebuffer.height,
         &command_line(),
@@ -355,15 +348,7 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         Some(&provenance),
     )?;
     if !args.quiet {
-        let mut line = summary_line(&args.output, framebuffer.width, framebuffer.height, &stats);
-        if !scene.images.is_empty() {
-            line.push_str(&format!(
-                "; textures: {} loaded, {:.1} KiB",
-                scene.images.len(),
-                scene.texture_memory_bytes() as f64 / 1024.0
-            ));
-        }
-        say!("{line}");
+        say!("{}: {stats}", args.output.display());
     }
     Ok(())
 }
@@ -376,20 +361,9 @@ fn run_converge(args: ConvergeArgs) -> anyhow::Result<()> {
     };
     let loaded = load_scene_file(&args.scene, &overrides)?;
     print_warnings(&loaded);
-    if args.reference_spp < 2 {
-        anyhow::bail!(SceneError::Invalid {
-            diagnostics: vec![rtx::scene::Diagnostic {
-                severity: rtx::scene::Severity::Error,
-                file: args.scene.display().to_string(),
-                path: String::new(),
-                location: None,
-                message: "--reference-spp must be at least 2".to_string(),
-            }],
-        });
-    }
     let options = ConvergenceOptions {
         reference_spp: args.reference_spp,
-        runs: args.runs,
+        runs: args.runs as usize,
         threads: args.threads.map(|t| t as usize),
     };
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
@@ -406,10 +380,16 @@ fn run_converge(args: ConvergeArgs) -> anyhow::Result<()> {
         .scene
         .file_stem()
         .map_or_else(|| "scene".to_string(), |s| s.to_string_lossy().into_owned());
-    let report = run_convergence(&loaded.scene, &name, &options, &|done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })
+    let report = run_convergence(
+        &loaded.world,
+        &loaded.settings,
+        &name,
+        &options,
+        &|done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        },
+    )
     .context("convergence sweep failed")?;
     bar.finish_and_clear();
     let written = report.write(&args.out)?;
@@ -437,36 +417,4 @@ fn command_line() -> String {
         })
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-fn summary_line(output: &Path, width: u32, height: u32, stats: &RenderStats) -> String {
-    let c = &stats.counts;
-    let mut line = format!(
-        "{}: {width}x{height}, rays: {} camera, {} shadow, {} reflection, {} refraction; {:.3} s, {:.2} Mrays/s, {} thread{}",
-        output.display(),
-        c.camera,
-        c.shadow,
-        c.reflection,
-        c.refraction,
-        stats.seconds,
-        stats.rays_per_second() / 1e6,
-        stats.threads,
-        if stats.threads == 1 { "" } else { "s" },
-    );
-    match stats.noise {
-        NoiseEstimate::SampleVariance(noise) => line.push_str(&format!(
-            "; {} spp, noise (RMS standard error, from sample variance) {noise:.5}",
-            stats.samples_per_pixel
-        )),
-        NoiseEstimate::ShadowRayVariance(noise) => line.push_str(&format!(
-            "; 1 spp, noise (RMS standard error, from shadow-ray variance) {noise:.5}"
-        )),
-        NoiseEstimate::Deterministic => line.push_str("; 1 spp, noise 0 (nothing sampled at random)"),
-    }
-    // Always shown, so a guard that fires cannot go unnoticed.
-    line.push_str(&format!(
-        "; {} non-finite samples replaced by black",
-        c.non_finite_samples
-    ));
-    line
 }

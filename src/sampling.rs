@@ -18,10 +18,10 @@
 //! too, so the report's early exit, which looks only at the first 15 or 40
 //! rays, sees points spread over the whole disc rather than one corner of it.
 
-use glam::{DVec2, DVec3};
+use glam::DVec2;
 
 /// How pixel sample positions are chosen.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum SamplerKind {
     /// Jittered k x k strata (N-rooks for a non-square count).
     #[default]
@@ -237,18 +237,6 @@ pub fn concentric_disc(u: DVec2) -> DVec2 {
     DVec2::new(angle.cos(), angle.sin()) * radius
 }
 
-/// Two unit vectors completing `normal` to an orthonormal basis (Duff et
-/// al., "Building an Orthonormal Basis, Revisited", 2017).
-pub fn orthonormal_basis(normal: DVec3) -> (DVec3, DVec3) {
-    let sign = 1f64.copysign(normal.z);
-    let a = -1.0 / (sign + normal.z);
-    let b = normal.x * normal.y * a;
-    (
-        DVec3::new(1.0 + sign * normal.x * normal.x * a, sign * b, -sign * normal.x),
-        DVec3::new(b, sign + normal.y * normal.y * a, -normal.y),
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -381,22 +369,5 @@ mod tests {
         // Half the area lies within radius sqrt(1/2).
         let fraction = f64::from(inner) / f64::from(n * n);
         assert!((fraction - 0.5).abs() < 0.02, "{fraction}");
-    }
-
-    #[test]
-    fn basis_is_orthonormal_for_awkward_normals() {
-        for n in [
-            DVec3::Z,
-            -DVec3::Z,
-            DVec3::X,
-            DVec3::new(1.0, 2.0, -3.0).normalize(),
-            DVec3::new(0.0, 0.0, -1.0 + 1e-12).normalize(),
-        ] {
-            let (a, b) = orthonormal_basis(n);
-            for (u, v) in [(a, b), (a, n), (b, n)] {
-                assert!(u.dot(v).abs() < 1e-9);
-            }
-            assert!((a.length() - 1.0).abs() < 1e-9 && (b.length() - 1.0).abs() < 1e-9);
-        }
     }
 }

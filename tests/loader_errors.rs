@@ -259,7 +259,7 @@ fn sampling_flags_set_the_ray_counts() {
         &SceneOverrides::default(),
     )
     .expect("loads");
-    let sampling = loaded.scene.sampling;
+    let sampling = loaded.settings.sampling;
     assert_eq!(sampling.samples_per_pixel, 36);
     assert_eq!(sampling.soft_shadow_rays, Some(500));
     assert_eq!(sampling.sampler, rtx::sampling::SamplerKind::Sobol);

@@ -5,9 +5,9 @@ mod common;
 
 use common::{load, render_with_threads, scenes_dir};
 use glam::{DVec2, DVec3};
-use rtx::material::{fresnel_dielectric, refracted_cosine};
-use rtx::ray::Ray;
-use rtx::scene::{Scene, SceneOverrides, load_scene_file};
+use rtx::geometry::ray::Ray;
+use rtx::scene::{LoadedScene, SceneOverrides, load_scene_file};
+use rtx::shading::fresnel::{fresnel_dielectric, refracted_cosine};
 
 /// Deterministic points in [0, 1)^2 (R2 low-discrepancy sequence).
 fn r2(i: u32) -> DVec2 {
@@ -38,7 +38,7 @@ fn convex_objects_do_not_shadow_themselves_at_any_scale() {
             r = scale,
             h = 5.0 * scale
         );
-        let scene = load(&text).scene;
+        let scene = load(&text);
         let mut acne = 0;
         let mut tested = 0;
         for i in 0..4000 {
@@ -50,7 +50,7 @@ fn convex_objects_do_not_shadow_themselves_at_any_scale() {
             // A camera ray aimed at the object from outside.
             let from = target + unit_sphere_direction(i) * (8.0 * scale);
             let ray = Ray::new(from, (target - from).normalize());
-            let Some(hit) = scene.intersect(&ray) else {
+            let Some(hit) = scene.world.intersect(&ray) else {
                 continue;
             };
             // A light on the outer side of the tangent plane.
@@ -62,7 +62,7 @@ fn convex_objects_do_not_shadow_themselves_at_any_scale() {
             let light = hit.point.position + towards * (20.0 * scale);
             let (shadow_ray, _) = hit.point.spawn_ray_towards(light);
             tested += 1;
-            if let Some(blocker) = scene.intersect(&shadow_ray) {
+            if let Some(blocker) = scene.world.intersect(&shadow_ray) {
                 if blocker.distance < 1e-6 * scale {
                     acne += 1;
                 }
@@ -79,7 +79,7 @@ fn convex_objects_do_not_shadow_themselves_at_any_scale() {
 /// The scene of case 2, with every length multiplied by `scale` and moved
 /// by `shift`. Lights have no distance falloff, so only the reflection
 /// falloff (per unit length) must be divided by the scale.
-fn scaled_scene(scale: f64, shift: f64) -> Scene {
+fn scaled_scene(scale: f64, shift: f64) -> LoadedScene {
     let p = |x: f64, y: f64, z: f64| {
         format!(
             "({}, {}, {})",
@@ -116,7 +116,7 @@ fn scaled_scene(scale: f64, shift: f64) -> Scene {
         hyp = p(1.0, 0.9, 0.0),
         k = 0.2 / scale,
     );
-    load(&text).scene
+    load(&text)
 }
 
 fn fraction_differing(a: &[u8], b: &[u8]) -> f64 {
@@ -149,19 +149,19 @@ fn scaled_and_translated_scenes_render_the_same_image() {
 /// once as the ray crosses the tangent.
 #[test]
 fn tangent_and_grazing_rays_are_consistent_and_monotone() {
-    let sphere = load("(objects: [Sphere(radius: 1)])").scene;
-    let waist = load("(objects: [Hyperboloid(waist_radius: 0.5, caps: false)])").scene;
+    let sphere = load("(objects: [Sphere(radius: 1)])");
+    let waist = load("(objects: [Hyperboloid(waist_radius: 0.5, caps: false)])");
     for (scene, tangent) in [(&sphere, 1.0), (&waist, 0.5)] {
         let mut previous_hit = true;
         let mut flips = 0;
         for step in -200..=200 {
             let offset = tangent + f64::from(step) * 1e-9;
             let ray = Ray::new(DVec3::new(offset, 0.0, -5.0), DVec3::Z);
-            let hit = scene.intersect(&ray);
+            let hit = scene.world.intersect(&ray);
             if let Some(hit) = &hit {
                 assert!(hit.point.position.is_finite() && hit.point.normal.is_finite());
             }
-            assert_eq!(hit.is_some(), scene.occluded(&ray), "offset {offset}");
+            assert_eq!(hit.is_some(), scene.world.occluded(&ray), "offset {offset}");
             if hit.is_some() != previous_hit {
                 flips += 1;
                 previous_hit = hit.is_some();
@@ -169,15 +169,15 @@ fn tangent_and_grazing_rays_are_consistent_and_monotone() {
         }
         assert_eq!(flips, 1, "hit/miss must change exactly once across the tangent");
     }
-    let plane = load("(objects: [Plane()])").scene;
+    let plane = load("(objects: [Plane()])");
     for angle in [1e-6f64, -1e-6, 1e-9] {
         let ray = Ray::new(
             DVec3::new(0.0, 1.0, 0.0),
             DVec3::new(angle.cos(), -angle.sin(), 0.0),
         );
-        let hit = plane.intersect(&ray);
+        let hit = plane.world.intersect(&ray);
         assert_eq!(hit.is_some(), angle > 0.0);
-        assert_eq!(hit.is_some(), plane.occluded(&ray));
+        assert_eq!(hit.is_some(), plane.world.occluded(&ray));
         if let Some(hit) = hit {
             assert!(hit.point.position.is_finite());
             assert!(hit.point.position.y.abs() <= hit.point.error_bound);
@@ -209,13 +209,13 @@ fn bisect_root(origin: DVec3, direction: DVec3, a: f64, s: f64, mut low: f64, mu
 #[test]
 fn hyperboloid_asymptote_and_ruling_rays_are_accurate_and_finite() {
     let scene =
-        load("(objects: [Hyperboloid(waist_radius: 0.5, slope: 1, y_min: -100, y_max: 100, caps: false)])")
-            .scene;
+        load("(objects: [Hyperboloid(waist_radius: 0.5, slope: 1, y_min: -100, y_max: 100, caps: false)])");
     for tilt in [0.0, 1e-12, 1e-9, 1e-6] {
         // Direction (1, 1 + tilt, 0): a = dx^2 - s^2 dy^2 = O(tilt).
         let direction = DVec3::new(1.0, 1.0 + tilt, 0.0).normalize();
         let origin = DVec3::new(-3.0, 0.0, 0.0);
         let hit = scene
+            .world
             .intersect(&Ray::new(origin, direction))
             .expect("crosses the surface");
         assert!(hit.point.position.is_finite());
@@ -229,9 +229,9 @@ fn hyperboloid_asymptote_and_ruling_rays_are_accurate_and_finite() {
     }
     // On the ruling line (a, 0, 0) + u (0, 1, 1)/sqrt2 every coefficient vanishes.
     let ruling = Ray::new(DVec3::new(0.5, 0.0, 0.0), DVec3::new(0.0, 1.0, 1.0).normalize());
-    let hit = scene.intersect(&ruling);
+    let hit = scene.world.intersect(&ruling);
     assert!(hit.is_none_or(|h| h.point.position.is_finite() && h.distance.is_finite()));
-    assert_eq!(hit.is_some(), scene.occluded(&ruling));
+    assert_eq!(hit.is_some(), scene.world.occluded(&ruling));
 }
 
 /// Case 5: a unit sphere 1e4 and 1e5 away. The closest approach of a ray
@@ -244,8 +244,7 @@ fn far_small_sphere_hit_or_miss_matches_the_exact_oracle() {
         let scene = load(&format!(
             "(objects: [Sphere(center: ({}, {}, {}), radius: 1)])",
             center.x, center.y, center.z
-        ))
-        .scene;
+        ));
         let side = center.cross(DVec3::Y).normalize();
         let mut checked = 0;
         for i in 0..4000 {
@@ -255,7 +254,7 @@ fn far_small_sphere_hit_or_miss_matches_the_exact_oracle() {
                 continue;
             }
             let direction = (center + side * rho).normalize();
-            let hit = scene.intersect(&Ray::new(DVec3::ZERO, direction)).is_some();
+            let hit = scene.world.intersect(&Ray::new(DVec3::ZERO, direction)).is_some();
             assert_eq!(hit, closest < 1.0, "distance {distance}, rho {rho}");
             checked += 1;
         }
@@ -311,11 +310,10 @@ fn index_one_objects_over_a_texture_are_invisible() {
         },
     "#;
     let wall = r#"Rectangle(center: (0, 0, -3), edge_u: (8, 0, 0), edge_v: (0, 6, 0), material: "board")"#;
-    let without = load(&format!("({backdrop} objects: [{wall}])")).scene;
+    let without = load(&format!("({backdrop} objects: [{wall}])"));
     let with = load(&format!(
         "({backdrop} objects: [{wall}, Sphere(radius: 1, material: \"air\"), Hyperboloid(material: \"air\", transform: (translate: (1.5, 0, 0)))])"
-    ))
-    .scene;
+    ));
     let (a, _) = render_with_threads(&without, 1);
     let (b, stats) = render_with_threads(&with, 1);
     assert!(stats.counts.refraction > 0);
@@ -329,11 +327,11 @@ fn index_one_objects_over_a_texture_are_invisible() {
 fn four_hundred_bounces_keep_unit_directions_and_bounded_energy() {
     let scene = load(
         "(objects: [Plane(point: (0, 0, -1), normal: (0, 0, 1), material: \"mirror\"), Plane(point: (0, 0, 1), normal: (0, 0, -1), material: \"mirror\")])",
-    )
-    .scene;
+    );
     let mut ray = Ray::new(DVec3::ZERO, DVec3::new(0.3, 0.1, -1.0).normalize());
     for bounce in 0..400 {
         let hit = scene
+            .world
             .intersect(&ray)
             .unwrap_or_else(|| panic!("bounce {bounce} escaped"));
         let normal = if hit.point.normal.dot(ray.direction) < 0.0 {
@@ -341,7 +339,7 @@ fn four_hundred_bounces_keep_unit_directions_and_bounded_energy() {
         } else {
             -hit.point.normal
         };
-        let direction = rtx::tracer::reflect(ray.direction, normal);
+        let direction = rtx::shading::fresnel::reflect(ray.direction, normal);
         assert!((direction.length() - 1.0).abs() < 1e-6, "bounce {bounce}");
         ray = hit.point.spawn_ray(direction);
     }
@@ -353,8 +351,7 @@ fn four_hundred_bounces_keep_unit_directions_and_bounded_energy() {
             materials: {"half": (diffuse: (0, 0, 0), ambient: (0.2, 0.2, 0.2), reflectivity: 0.5, perfect_mirror: true)},
             objects: [Plane(point: (0, 0, -1), normal: (0, 0, 1), material: "half"),
                       Plane(point: (0, 0, 1), normal: (0, 0, -1), material: "half")])"#,
-    )
-    .scene;
+    );
     let (image, _) = render_with_threads(&lossy, 1);
     let bound = 0.2 / (1.0 - 0.5) + 0.5f64.powi(400);
     assert!(
@@ -381,8 +378,7 @@ fn light_on_a_surface_and_at_a_shading_point_give_finite_pixels() {
               render: (mode: [FullPhong, Shadow, SoftShadowHigh]),
               lights: [Point(position: {light}, radius: 0.2)],
               objects: [Plane(), Sphere(center: (0, 0, 0), radius: 1)])"
-        ))
-        .scene;
+        ));
         let (image, stats) = render_with_threads(&scene, 2);
         assert_eq!(stats.counts.non_finite_samples, 0, "light at {light}");
         assert!(image.pixels.iter().all(|p| p.is_finite()));
@@ -397,15 +393,13 @@ fn tiny_light_soft_shadows_equal_hard_shadows() {
         height: Some(48),
         ..SceneOverrides::default()
     };
-    let mut scene = load_scene_file(&scenes_dir().join("shadow_hard.ron"), &overrides)
-        .expect("loads")
-        .scene;
+    let mut scene = load_scene_file(&scenes_dir().join("shadow_hard.ron"), &overrides).expect("loads");
     let (hard, _) = render_with_threads(&scene, 2);
     let hard = hard.to_srgb8();
     for radius in [0.0, 1e-9] {
-        scene.lights[0].radius = radius;
+        scene.world.lights[0].radius = radius;
         for rays in [10, 50, 500] {
-            scene.sampling.soft_shadow_rays = Some(rays);
+            scene.settings.sampling.soft_shadow_rays = Some(rays);
             let (soft, _) = render_with_threads(&scene, 2);
             assert_eq!(soft.to_srgb8(), hard, "radius {radius}, {rays} rays");
         }
@@ -425,7 +419,7 @@ fn no_committed_scene_produces_a_non_finite_sample() {
     for entry in std::fs::read_dir(scenes_dir()).expect("scenes/") {
         let path = entry.expect("entry").path();
         if path.extension().is_some_and(|e| e == "ron") {
-            let scene = load_scene_file(&path, &overrides).expect("loads").scene;
+            let scene = load_scene_file(&path, &overrides).expect("loads");
             let (image, stats) = render_with_threads(&scene, 2);
             assert_eq!(stats.counts.non_finite_samples, 0, "{}", path.display());
             assert!(image.pixels.iter().all(|p| p.is_finite()));

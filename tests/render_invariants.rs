@@ -15,9 +15,7 @@ fn image_is_identical_for_one_and_two_threads_and_across_runs() {
         ..SceneOverrides::default()
     };
     for name in ["hyperboloid.ron", "refraction.ron"] {
-        let scene = load_scene_file(&scenes_dir().join(name), &overrides)
-            .expect("loads")
-            .scene;
+        let scene = load_scene_file(&scenes_dir().join(name), &overrides).expect("loads");
         let (one, stats_one) = render_with_threads(&scene, 1);
         let (two, stats_two) = render_with_threads(&scene, 2);
         let (again, _) = render_with_threads(&scene, 2);
@@ -34,8 +32,7 @@ fn scene_without_dielectrics_casts_no_refraction_rays() {
         "(camera: (width: 40, height: 30), render: (mode: [FullPhong, Shadow, Reflection, Refraction]),
           lights: [Point(position: (2, 3, 4))],
           objects: [Sphere(material: \"mirror\"), Plane(point: (0, -1, 0))])",
-    )
-    .scene;
+    );
     let (_, stats) = render_with_threads(&scene, 1);
     assert_eq!(stats.counts.refraction, 0);
     assert!(stats.counts.reflection > 0 && stats.counts.shadow > 0);
@@ -46,8 +43,7 @@ fn shadows_off_casts_no_shadow_rays() {
     let scene = load(
         "(camera: (width: 40, height: 30), render: (mode: [FullPhong]),
           lights: [Point(position: (2, 3, 4))], objects: [Sphere(material: \"glass\")])",
-    )
-    .scene;
+    );
     let (_, stats) = render_with_threads(&scene, 1);
     assert_eq!(stats.counts.shadow, 0);
     assert_eq!(stats.counts.reflection, 0, "Reflection is off");
@@ -69,15 +65,16 @@ const MIRROR_CORRIDOR: &str = r#"(
 
 #[test]
 fn four_hundred_mirror_bounces_are_all_traced_on_a_small_stack() {
-    let scene = load(MIRROR_CORRIDOR).scene;
+    let scene = load(MIRROR_CORRIDOR);
     // 64 KiB is far below the 2 MiB default of a spawned thread; a
     // recursive tracer would need a frame per bounce.
     let handle = std::thread::Builder::new()
         .stack_size(64 * 1024)
         .spawn(move || {
-            let mut scratch = rtx::tracer::TraceScratch::default();
+            let mut scratch = rtx::integrator::TraceScratch::default();
             let mut stats = rtx::render::RowStats::default();
-            let color = rtx::render::render_pixel(&scene, 0, 0, &mut scratch, &mut stats);
+            let color =
+                rtx::render::render_pixel(&scene.world, &scene.settings, 0, 0, &mut scratch, &mut stats);
             (color, stats.counts)
         })
         .expect("spawn");
@@ -97,10 +94,8 @@ fn mirror_scene_renders_in_parallel_at_depth_400() {
         height: Some(72),
         ..SceneOverrides::default()
     };
-    let scene = load_scene_file(&scenes_dir().join("reflect_02.ron"), &overrides)
-        .expect("loads")
-        .scene;
-    assert_eq!(scene.reflection_depth, 400);
+    let scene = load_scene_file(&scenes_dir().join("reflect_02.ron"), &overrides).expect("loads");
+    assert_eq!(scene.settings.reflection_depth, 400);
     let (image, stats) = render_with_threads(&scene, 2);
     assert!(image.pixels.iter().all(|p| p.is_finite()));
     assert_eq!(stats.counts.non_finite_samples, 0);

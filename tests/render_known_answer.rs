@@ -26,7 +26,7 @@ fn expected_lambert(pixel_x: u32) -> f64 {
 
 #[test]
 fn lit_diffuse_plane_matches_lambert_at_chosen_pixels() {
-    let scene = load(LAMBERT_PLANE).scene;
+    let scene = load(LAMBERT_PLANE);
     let (image, _) = render_with_threads(&scene, 1);
     for x in [50, 0, 20, 75, 100] {
         let got = image.pixel(x, 50);
@@ -52,7 +52,7 @@ fn occluder_leaves_only_ambient_in_its_hard_shadow() {
             "objects: [Plane(material: \"matte\")]",
             "objects: [Plane(material: \"matte\"), Disc(center: (0, 2, 0), radius: 0.5, material: \"matte\")]",
         );
-    let scene = load(&text).scene;
+    let scene = load(&text);
     let (image, _) = render_with_threads(&scene, 1);
     // The disc hides the plane's centre from the camera; look beside it, at
     // a pixel whose plane point is in the disc's shadow: |x| < 1 (shadow
@@ -82,7 +82,7 @@ fn phong_highlight_peaks_where_the_mirror_direction_meets_the_eye() {
             "specular: (0.25, 0.25, 0.25), shininess: 10",
         )
         .replace("position: (0, 4, 0)", "position: (0, 10, 0)");
-    let scene = load(&text).scene;
+    let scene = load(&text);
     let (image, _) = render_with_threads(&scene, 1);
     assert!(
         (image.pixel(50, 50).x - (0.5 + 0.25)).abs() < 1e-12,
@@ -105,8 +105,7 @@ fn absorption_inside_a_dielectric_follows_beers_law() {
                             absorption: (0.5, 0.25, 0))},
         objects: [Sphere(radius: 1, material: "ink")],
     )"#,
-    )
-    .scene;
+    );
     let (image, _) = render_with_threads(&scene, 1);
     let centre = image.pixel(1, 1);
     let expected = [(-0.5f64 * 2.0).exp(), (-0.25f64 * 2.0).exp(), 1.0];
@@ -130,8 +129,7 @@ fn reflection_fades_with_the_reflected_rays_length() {
         },
         objects: [Plane(material: "floor"), Plane(point: (0, 2, 0), normal: (0, -1, 0), material: "ceiling")],
     )"#,
-    )
-    .scene;
+    );
     // The camera ray starts at y = 1, so it hits the ceiling only after the
     // floor: floor (0) + 1 * exp(-0.3 * 2) * ceiling (0.6).
     let (image, stats) = render_with_threads(&scene, 1);

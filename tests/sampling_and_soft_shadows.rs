@@ -4,29 +4,27 @@
 mod common;
 
 use common::{load, render_with_threads, scenes_dir};
-use rtx::image_metrics::compare;
+use rtx::analysis::metrics::compare;
+use rtx::integrator::visibility::{early_exit_bias, estimate_visibility};
 use rtx::render::{NoiseEstimate, PixelRect, RenderOptions, render};
 use rtx::sampling::{SampleKey, SamplerKind};
-use rtx::scene::{Scene, SceneOverrides, load_scene_file};
-use rtx::visibility::{early_exit_bias, estimate_visibility};
+use rtx::scene::{LoadedScene, SceneOverrides, load_scene_file};
 
-fn soft_scene(width: u32, height: u32) -> Scene {
+fn soft_scene(width: u32, height: u32) -> LoadedScene {
     let overrides = SceneOverrides {
         width: Some(width),
         height: Some(height),
         ..SceneOverrides::default()
     };
-    load_scene_file(&scenes_dir().join("soft_shadow.ron"), &overrides)
-        .expect("loads")
-        .scene
+    load_scene_file(&scenes_dir().join("soft_shadow.ron"), &overrides).expect("loads")
 }
 
 #[test]
 fn supersampled_soft_shadows_are_identical_for_any_thread_count_and_crop() {
     let mut scene = soft_scene(64, 48);
-    scene.sampling.samples_per_pixel = 4;
+    scene.settings.sampling.samples_per_pixel = 4;
     for sampler in [SamplerKind::Stratified, SamplerKind::Sobol] {
-        scene.sampling.sampler = sampler;
+        scene.settings.sampling.sampler = sampler;
         let (one, _) = render_with_threads(&scene, 1);
         let (two, _) = render_with_threads(&scene, 2);
         assert_eq!(one.pixels, two.pixels, "{sampler:?}: 1 vs 2 threads");
@@ -40,7 +38,7 @@ fn supersampled_soft_shadows_are_identical_for_any_thread_count_and_crop() {
             threads: Some(2),
             crop: Some(crop),
         };
-        let (part, _) = render(&scene, &options, &|| {}).expect("render crop");
+        let (part, _) = render(&scene.world, &scene.settings, &options, &|| {}).expect("render crop");
         for y in 0..crop.height {
             for x in 0..crop.width {
                 assert_eq!(
@@ -65,21 +63,21 @@ fn crop_outside_the_image_is_an_error() {
             height: 4,
         }),
     };
-    assert!(render(&scene, &options, &|| {}).is_err());
+    assert!(render(&scene.world, &scene.settings, &options, &|| {}).is_err());
 }
 
 #[test]
 fn light_of_radius_zero_gives_exactly_the_hard_shadow() {
     let mut scene = soft_scene(48, 32);
-    for light in &mut scene.lights {
+    for light in &mut scene.world.lights {
         light.radius = 0.0;
     }
-    scene.sampling.soft_shadow_rays = None;
+    scene.settings.sampling.soft_shadow_rays = None;
     let (hard, _) = render_with_threads(&scene, 2);
     for rays in [10, 50, 500] {
         for early_exit in [true, false] {
-            scene.sampling.soft_shadow_rays = Some(rays);
-            scene.sampling.early_exit = early_exit;
+            scene.settings.sampling.soft_shadow_rays = Some(rays);
+            scene.settings.sampling.early_exit = early_exit;
             let (soft, _) = render_with_threads(&scene, 2);
             assert_eq!(soft.pixels, hard.pixels, "{rays} rays, early exit {early_exit}");
         }
@@ -89,12 +87,12 @@ fn light_of_radius_zero_gives_exactly_the_hard_shadow() {
 #[test]
 fn early_exit_changes_only_penumbra_pixels() {
     let mut scene = soft_scene(64, 48);
-    scene.sampling.soft_shadow_rays = None;
+    scene.settings.sampling.soft_shadow_rays = None;
     let (hard, _) = render_with_threads(&scene, 2);
-    scene.sampling.soft_shadow_rays = Some(50);
-    scene.sampling.early_exit = false;
+    scene.settings.sampling.soft_shadow_rays = Some(50);
+    scene.settings.sampling.early_exit = false;
     let (without, stats_without) = render_with_threads(&scene, 2);
-    scene.sampling.early_exit = true;
+    scene.settings.sampling.early_exit = true;
     let (with, stats_with) = render_with_threads(&scene, 2);
     let mut outside = 0;
     for ((h, off), on) in hard.pixels.iter().zip(&without.pixels).zip(&with.pixels) {
@@ -159,14 +157,12 @@ fn error_falls_as_samples_per_pixel_grow() {
         height: Some(60),
         ..SceneOverrides::default()
     };
-    let mut scene = load_scene_file(&scenes_dir().join("antialiasing.ron"), &overrides)
-        .expect("loads")
-        .scene;
-    scene.sampling.samples_per_pixel = 256;
+    let mut scene = load_scene_file(&scenes_dir().join("antialiasing.ron"), &overrides).expect("loads");
+    scene.settings.sampling.samples_per_pixel = 256;
     let (reference, _) = render_with_threads(&scene, 2);
     let mut previous = f64::INFINITY;
     for spp in [1, 4, 16, 64] {
-        scene.sampling.samples_per_pixel = spp;
+        scene.settings.sampling.samples_per_pixel = spp;
         let (image, _) = render_with_threads(&scene, 2);
         let rmse = compare(&image, &reference, None).rmse;
         // Each 4x step should cut the error by well over the noise; edge
@@ -179,7 +175,7 @@ fn error_falls_as_samples_per_pixel_grow() {
 #[test]
 fn noise_estimate_is_reported_with_two_or_more_samples_and_falls_with_more() {
     let mut scene = soft_scene(48, 32);
-    scene.sampling.early_exit = false;
+    scene.settings.sampling.early_exit = false;
     let (_, single) = render_with_threads(&scene, 1);
     let NoiseEstimate::ShadowRayVariance(single) = single.noise else {
         panic!(
@@ -188,9 +184,9 @@ fn noise_estimate_is_reported_with_two_or_more_samples_and_falls_with_more() {
         );
     };
     assert!(single > 0.0);
-    scene.sampling.samples_per_pixel = 4;
+    scene.settings.sampling.samples_per_pixel = 4;
     let (_, four) = render_with_threads(&scene, 1);
-    scene.sampling.samples_per_pixel = 16;
+    scene.settings.sampling.samples_per_pixel = 16;
     let (_, sixteen) = render_with_threads(&scene, 1);
     let (NoiseEstimate::SampleVariance(four), NoiseEstimate::SampleVariance(sixteen)) =
         (four.noise, sixteen.noise)
@@ -209,11 +205,10 @@ fn soft_shadow_rays_per_point_follow_the_level() {
         "(camera: (eye: (0, 3, 5), width: 16, height: 16),
           render: (mode: [Shadow, SoftShadowExtreme], early_exit: false),
           lights: [Point(position: (0, 5, 0))], objects: [Plane()])",
-    )
-    .scene;
+    );
     let (_, stats) = render_with_threads(&scene, 1);
     assert_eq!(stats.counts.shadow, 500 * stats.counts.light_queries);
-    scene.sampling.early_exit = true;
+    scene.settings.sampling.early_exit = true;
     let (_, stats) = render_with_threads(&scene, 1);
     // A bare floor under one light: every query is fully lit, 15 rays each.
     assert_eq!(stats.counts.shadow, 15 * stats.counts.light_queries);
@@ -226,11 +221,11 @@ fn soft_shadow_rays_per_point_follow_the_level() {
 #[test]
 fn single_sample_shadow_noise_estimate_bounds_the_measured_error() {
     let mut scene = soft_scene(96, 64);
-    scene.sampling.early_exit = false;
-    scene.sampling.soft_shadow_rays = Some(4000);
+    scene.settings.sampling.early_exit = false;
+    scene.settings.sampling.soft_shadow_rays = Some(4000);
     let (reference, _) = render_with_threads(&scene, 2);
     for rays in [10, 50] {
-        scene.sampling.soft_shadow_rays = Some(rays);
+        scene.settings.sampling.soft_shadow_rays = Some(rays);
         let (image, stats) = render_with_threads(&scene, 2);
         let NoiseEstimate::ShadowRayVariance(estimate) = stats.noise else {
             panic!("{:?}", stats.noise);

@@ -10,10 +10,11 @@
 
 mod common;
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use image::RgbImage;
-use rtx::image_diff::{DiffTolerance, diff_images, read_image};
+use rtx::analysis::diff::{DiffTolerance, diff_images, read_image};
 use rtx::output::write_image_atomically;
 use rtx::provenance::Provenance;
 use rtx::render::{RenderOptions, render};
@@ -21,7 +22,7 @@ use rtx::scene::{LoadedScene, SceneOverrides, load_scene_file};
 
 /// One gallery scene as the snapshot suite renders it.
 struct Snapshot {
-    scene: &'static str,
+    scene: String,
     /// Samples per pixel when the committed count would be slow here.
     spp: Option<u32>,
 }
@@ -40,77 +41,28 @@ const TOLERANCE: DiffTolerance = DiffTolerance::EXACT;
 const SNAPSHOT_WIDTH: u32 = 96;
 const SNAPSHOT_HEIGHT: u32 = 72;
 
-const SNAPSHOTS: &[Snapshot] = &[
-    Snapshot {
-        scene: "aa_00",
-        spp: None,
-    },
-    Snapshot {
-        scene: "aa_04",
-        spp: None,
-    },
-    Snapshot {
-        scene: "aa_16",
-        spp: None,
-    },
-    Snapshot {
-        scene: "aa_36",
-        spp: None,
-    },
-    Snapshot {
-        scene: "hyperboloid_01",
-        spp: None,
-    },
-    Snapshot {
-        scene: "hyperboloid_02",
-        spp: None,
-    },
-    Snapshot {
-        scene: "reflect_00",
-        spp: None,
-    },
-    Snapshot {
-        scene: "reflect_01",
-        spp: None,
-    },
-    Snapshot {
-        scene: "reflect_02",
-        spp: None,
-    },
-    Snapshot {
-        scene: "refract_01_water",
-        spp: None,
-    },
-    Snapshot {
-        scene: "refract_02_glass",
-        spp: None,
-    },
-    Snapshot {
-        scene: "refract_03_diamond",
-        spp: None,
-    },
-    Snapshot {
-        scene: "shadow_hard",
-        spp: None,
-    },
-    Snapshot {
-        scene: "shadow_soft_01_low",
-        spp: None,
-    },
-    // 16 spp x 500 shadow rays is the slowest scene; 4 spp keeps it quick.
-    Snapshot {
-        scene: "shadow_soft_02_extreme_ssaa16",
-        spp: Some(4),
-    },
-    Snapshot {
-        scene: "texture_galaxy",
-        spp: None,
-    },
-    Snapshot {
-        scene: "hyperboloid",
-        spp: None,
-    },
-];
+/// The gallery, from `scenes/gallery.txt`: the one list that
+/// `docs/render-gallery.sh` renders and this suite checks. Each line is a
+/// scene name, optionally followed by `snapshot-spp=N`; `#` starts a comment.
+fn gallery() -> Vec<Snapshot> {
+    let list =
+        std::fs::read_to_string(manifest_dir().join("scenes/gallery.txt")).expect("scenes/gallery.txt");
+    list.lines()
+        .map(|line| line.split('#').next().unwrap_or("").trim())
+        .filter(|line| !line.is_empty())
+        .map(|line| {
+            let mut fields = line.split_whitespace();
+            let scene = fields.next().expect("a name").to_string();
+            let spp = fields.next().map(|field| {
+                field
+                    .strip_prefix("snapshot-spp=")
+                    .and_then(|n| n.parse().ok())
+                    .unwrap_or_else(|| panic!("scenes/gallery.txt: bad field {field:?} for {scene}"))
+            });
+            Snapshot { scene, spp }
+        })
+        .collect()
+}
 
 fn manifest_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -134,15 +86,15 @@ fn render_image(loaded: &LoadedScene) -> RgbImage {
         threads: Some(2),
         ..RenderOptions::default()
     };
-    let (framebuffer, _) = render(&loaded.scene, &options, &|| {}).expect("render");
+    let (framebuffer, _) = render(&loaded.world, &loaded.settings, &options, &|| {}).expect("render");
     RgbImage::from_raw(framebuffer.width, framebuffer.height, framebuffer.to_srgb8()).expect("size")
 }
 
 fn provenance(loaded: &LoadedScene, snapshot: &Snapshot) -> Provenance {
     Provenance::new(
         loaded.source_hash,
-        loaded.scene.seed,
-        loaded.scene.sampling.samples_per_pixel,
+        loaded.settings.seed,
+        loaded.settings.sampling.samples_per_pixel,
         SNAPSHOT_WIDTH,
         SNAPSHOT_HEIGHT,
         &format!("snapshot test {}", snapshot.scene),
@@ -209,7 +161,7 @@ fn check(snapshot: &Snapshot, update: bool) -> Option<String> {
 #[test]
 fn every_gallery_scene_matches_its_reference() {
     let update = std::env::var_os("RTX_UPDATE_SNAPSHOTS").is_some_and(|v| v == "1");
-    let failures: Vec<String> = SNAPSHOTS.iter().filter_map(|s| check(s, update)).collect();
+    let failures: Vec<String> = gallery().iter().filter_map(|s| check(s, update)).collect();
     assert!(
         failures.is_empty(),
         "snapshot mismatches:\n{}",
@@ -218,29 +170,34 @@ fn every_gallery_scene_matches_its_reference() {
 }
 
 #[test]
-fn every_gallery_scene_has_a_snapshot() {
-    let listed: Vec<&str> = SNAPSHOTS.iter().map(|s| s.scene).collect();
-    let gallery =
-        std::fs::read_to_string(manifest_dir().join("docs/render-gallery.sh")).expect("gallery script");
-    for name in gallery
-        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
-        .filter(|w| w.starts_with("aa_") || w.contains("_0") || *w == "texture_galaxy")
-    {
-        assert!(
-            listed.contains(&name),
-            "{name} is in the gallery but has no snapshot"
-        );
-    }
+fn every_scene_file_is_in_the_gallery_list() {
+    // A scene outside the list would go unchecked; a listed name without a
+    // file would check nothing.
+    let listed: BTreeSet<String> = gallery().into_iter().map(|s| s.scene).collect();
+    let files: BTreeSet<String> = std::fs::read_dir(manifest_dir().join("scenes"))
+        .expect("scenes folder")
+        .filter_map(|entry| {
+            let path = entry.ok()?.path();
+            let stem = path.file_stem()?.to_string_lossy().into_owned();
+            (path.extension()? == "ron").then_some(stem)
+        })
+        .collect();
+    assert_eq!(
+        listed, files,
+        "scenes/gallery.txt must list exactly the scenes in scenes/"
+    );
 }
 
 #[test]
 fn a_moved_light_fails_its_snapshot() {
     // The check must bite: shift the light of the hard-shadow scene by half
     // a unit and the comparison with the committed reference must fail.
-    let snapshot = &SNAPSHOTS[12];
-    assert_eq!(snapshot.scene, "shadow_hard");
-    let mut loaded = load_snapshot_scene(snapshot);
-    loaded.scene.lights[0].position.x += 0.5;
+    let snapshot = gallery()
+        .into_iter()
+        .find(|s| s.scene == "shadow_hard")
+        .expect("shadow_hard is in the gallery");
+    let mut loaded = load_snapshot_scene(&snapshot);
+    loaded.world.lights[0].position.x += 0.5;
     let moved = render_image(&loaded);
     let reference_path = manifest_dir().join("tests/snapshots/shadow_hard.png");
     let (expected, _) = read_image(&reference_path).expect("committed reference");

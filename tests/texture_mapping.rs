@@ -6,7 +6,7 @@ mod common;
 use common::{load, render_with_threads, scratch_dir};
 use glam::{DVec2, DVec3};
 use rtx::color::Color;
-use rtx::ray::Ray;
+use rtx::geometry::ray::Ray;
 use rtx::scene::{SceneError, SceneOverrides, Severity, load_scene_text};
 
 fn textures_dir() -> String {
@@ -14,10 +14,10 @@ fn textures_dir() -> String {
 }
 
 /// The (u, v) where a ray first hits the scene.
-fn uv_at(scene: &rtx::scene::Scene, origin: [f64; 3], direction: [f64; 3]) -> DVec2 {
+fn uv_at(scene: &rtx::scene::LoadedScene, origin: [f64; 3], direction: [f64; 3]) -> DVec2 {
     let ray = Ray::new(DVec3::from(origin), DVec3::from(direction).normalize());
-    let hit = scene.intersect(&ray).expect("hit");
-    scene.primitives[hit.primitive]
+    let hit = scene.world.intersect(&ray).expect("hit");
+    scene.world.primitives[hit.primitive]
         .shape
         .texture_coordinates(hit.object_position)
 }
@@ -31,7 +31,7 @@ fn assert_uv(actual: DVec2, expected: [f64; 2]) {
 
 #[test]
 fn sphere_maps_angles_from_plus_x_and_from_the_north_pole() {
-    let scene = load("(objects: [Sphere()])").scene;
+    let scene = load("(objects: [Sphere()])");
     assert_uv(uv_at(&scene, [5.0, 0.0, 0.0], [-1.0, 0.0, 0.0]), [0.0, 0.5]);
     assert_uv(uv_at(&scene, [0.0, 0.0, 5.0], [0.0, 0.0, -1.0]), [0.75, 0.5]);
     assert_uv(uv_at(&scene, [-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]), [0.5, 0.5]);
@@ -45,25 +45,24 @@ fn sphere_maps_angles_from_plus_x_and_from_the_north_pole() {
 #[test]
 fn transformed_sphere_carries_its_mapping_along() {
     // Rotating 90 degrees about y takes object -x to world +z.
-    let scene =
-        load("(objects: [Sphere(transform: (scale: 2, rotate: (0, 90, 0), translate: (5, 0, 0)))])").scene;
+    let scene = load("(objects: [Sphere(transform: (scale: 2, rotate: (0, 90, 0), translate: (5, 0, 0)))])");
     assert_uv(uv_at(&scene, [5.0, 0.0, 10.0], [0.0, 0.0, -1.0]), [0.5, 0.5]);
 }
 
 #[test]
 fn plane_rectangle_disc_and_hyperboloid_map_known_points() {
-    let plane = load("(objects: [Plane()])").scene;
+    let plane = load("(objects: [Plane()])");
     assert_uv(uv_at(&plane, [2.0, 5.0, -3.0], [0.0, -1.0, 0.0]), [2.0, 3.0]);
 
-    let rectangle = load("(objects: [Rectangle(edge_u: (4, 0, 0), edge_v: (0, 2, 0))])").scene;
+    let rectangle = load("(objects: [Rectangle(edge_u: (4, 0, 0), edge_v: (0, 2, 0))])");
     assert_uv(uv_at(&rectangle, [1.0, 1.0, 5.0], [0.0, 0.0, -1.0]), [0.75, 0.0]);
     assert_uv(uv_at(&rectangle, [-2.0, -1.0, 5.0], [0.0, 0.0, -1.0]), [0.0, 1.0]);
 
-    let disc = load("(objects: [Disc(radius: 2)])").scene;
+    let disc = load("(objects: [Disc(radius: 2)])");
     assert_uv(uv_at(&disc, [1.0, 5.0, 0.0], [0.0, -1.0, 0.0]), [0.0, 0.5]);
     assert_uv(uv_at(&disc, [0.0, 5.0, -2.0], [0.0, -1.0, 0.0]), [0.25, 1.0]);
 
-    let hyperboloid = load("(objects: [Hyperboloid(transform: (translate: (0, 3, 0)))])").scene;
+    let hyperboloid = load("(objects: [Hyperboloid(transform: (translate: (0, 3, 0)))])");
     assert_uv(uv_at(&hyperboloid, [5.0, 3.0, 0.0], [-1.0, 0.0, 0.0]), [0.0, 0.5]);
     // The top cap (a disc of radius sqrt(0.5^2 + 1)) maps polar too.
     let cap = uv_at(&hyperboloid, [0.0, 9.0, 0.0], [0.0, -1.0, 0.0]);
@@ -76,14 +75,14 @@ fn sphere_texture_is_continuous_across_the_wrap_seam() {
         "(materials: {{\"planet\": (texture: Image(path: \"{}/planet.png\", wrap_v: Clamp))}}, objects: [Sphere(material: \"planet\")])",
         textures_dir()
     );
-    let scene = load(&text).scene;
-    let texture = scene.materials[0].texture.as_ref().expect("textured");
-    let shape = scene.primitives[0].shape;
+    let scene = load(&text);
+    let texture = scene.world.materials[0].texture.as_ref().expect("textured");
+    let shape = scene.world.primitives[0].shape;
     for height in [-0.6, 0.0, 0.3, 0.9] {
         let ring = (1.0f64 - height * height).sqrt();
         let side = |angle: f64| DVec3::new(ring * angle.cos(), height, -ring * angle.sin());
-        let before = texture.evaluate(shape.texture_coordinates(side(-1e-7)), &scene.images);
-        let after = texture.evaluate(shape.texture_coordinates(side(1e-7)), &scene.images);
+        let before = texture.evaluate(shape.texture_coordinates(side(-1e-7)), &scene.world.images);
+        let after = texture.evaluate(shape.texture_coordinates(side(1e-7)), &scene.world.images);
         assert!(
             (before - after).abs().max_element() < 1e-4,
             "seam at y={height}: {before} vs {after}"
@@ -102,8 +101,7 @@ fn textured_plane_shows_the_checker_colours_where_they_must_be() {
                               texture: Checker(colors: ((1, 0, 0), (0, 0, 1)), scale: 1))},
         objects: [Plane(material: "board")],
     )"#,
-    )
-    .scene;
+    );
     let (image, _) = render_with_threads(&scene, 1);
     let half_width = 10.0 * 30f64.to_radians().tan();
     let mut seen = [0, 0];
@@ -142,9 +140,9 @@ fn shared_texture_is_decoded_once_and_unused_ones_not_at_all() {
         }}, objects: [Sphere(material: "a"), Sphere(material: "b", center: (3, 0, 0))])"#
     );
     let loaded = load_scene_text(&text, "t.ron", &SceneOverrides::default()).expect("loads");
-    assert_eq!(loaded.scene.images.len(), 1);
-    assert_eq!(loaded.scene.images[0].width, 64);
-    assert_eq!(loaded.scene.texture_memory_bytes(), 64 * 64 * 12);
+    assert_eq!(loaded.world.images.len(), 1);
+    assert_eq!(loaded.world.images[0].width, 64);
+    assert_eq!(loaded.world.texture_memory_bytes(), 64 * 64 * 12);
 }
 
 fn texture_error(path: &str) -> String {
@@ -197,7 +195,7 @@ fn missing_texture_of_an_unused_material_is_only_a_warning() {
             .iter()
             .any(|w| w.path == "materials.spare.texture.path" && w.message.contains("does not exist"))
     );
-    assert!(loaded.scene.images.is_empty());
+    assert!(loaded.world.images.is_empty());
 }
 
 #[test]
@@ -205,10 +203,10 @@ fn relative_texture_paths_start_from_the_scene_folder() {
     let scenes = format!("{}/scenes/texture_galaxy.ron", env!("CARGO_MANIFEST_DIR"));
     let loaded = rtx::scene::load_scene_file(std::path::Path::new(&scenes), &SceneOverrides::default())
         .expect("the gallery scene loads from any working directory");
-    assert_eq!(loaded.scene.images.len(), 3);
-    assert_eq!(loaded.scene.lights.len(), 9);
+    assert_eq!(loaded.world.images.len(), 3);
+    assert_eq!(loaded.world.lights.len(), 9);
     assert!(
-        !loaded.scene.mode.shadow,
+        !loaded.settings.mode.shadow,
         "basic shadows are off in Texture.galaxy"
     );
 }

@@ -5,10 +5,10 @@ mod common;
 
 use common::{load, render_with_threads};
 use glam::DVec3;
-use rtx::ray::Ray;
+use rtx::geometry::ray::Ray;
 
-fn scene_with(object: &str) -> rtx::scene::Scene {
-    load(&format!("(objects: [{object}])")).scene
+fn scene_with(object: &str) -> rtx::scene::LoadedScene {
+    load(&format!("(objects: [{object}])"))
 }
 
 fn assert_close(a: DVec3, b: DVec3) {
@@ -19,6 +19,7 @@ fn assert_close(a: DVec3, b: DVec3) {
 fn non_uniformly_scaled_sphere_is_an_ellipsoid_with_correct_normals() {
     let scene = scene_with("Sphere(transform: (scale: (2, 1, 1), translate: (0, 0, -5)))");
     let from_side = scene
+        .world
         .intersect(&Ray::new(DVec3::new(10.0, 0.0, -5.0), -DVec3::X))
         .expect("hit");
     assert_close(from_side.point.position, DVec3::new(2.0, 0.0, -5.0));
@@ -28,6 +29,7 @@ fn non_uniformly_scaled_sphere_is_an_ellipsoid_with_correct_normals() {
     let target = DVec3::new(2.0 * 0.5f64.sqrt(), 0.5f64.sqrt(), -5.0);
     let origin = DVec3::new(0.0, 0.0, -5.0);
     let hit = scene
+        .world
         .intersect(&Ray::new(origin, (target - origin).normalize()))
         .expect("hit");
     assert_close(hit.point.position, target);
@@ -39,11 +41,15 @@ fn non_uniformly_scaled_sphere_is_an_ellipsoid_with_correct_normals() {
 fn rotated_rectangle_faces_where_it_was_turned() {
     let scene = scene_with("Rectangle(transform: (rotate: (90, 0, 0), translate: (0, 0, -3)))");
     // The unit square faces +y; rotating 90 degrees about x turns +y to +z.
-    let hit = scene.intersect(&Ray::new(DVec3::ZERO, -DVec3::Z)).expect("hit");
+    let hit = scene
+        .world
+        .intersect(&Ray::new(DVec3::ZERO, -DVec3::Z))
+        .expect("hit");
     assert_close(hit.point.position, DVec3::new(0.0, 0.0, -3.0));
     assert_close(hit.point.normal, DVec3::Z);
     assert!(
         scene
+            .world
             .intersect(&Ray::new(DVec3::new(0.6, 0.0, 0.0), -DVec3::Z))
             .is_none()
     );
@@ -53,10 +59,12 @@ fn rotated_rectangle_faces_where_it_was_turned() {
 fn translated_hyperboloid_hits_its_waist_and_caps() {
     let scene = scene_with("Hyperboloid(waist_radius: 0.5, slope: 1, transform: (translate: (0, 2, 0)))");
     let waist = scene
+        .world
         .intersect(&Ray::new(DVec3::new(5.0, 2.0, 0.0), -DVec3::X))
         .expect("hit");
     assert_close(waist.point.position, DVec3::new(0.5, 2.0, 0.0));
     let top = scene
+        .world
         .intersect(&Ray::new(DVec3::new(0.1, 9.0, 0.0), -DVec3::Y))
         .expect("hit");
     assert_close(top.point.position, DVec3::new(0.1, 3.0, 0.0));
@@ -70,6 +78,7 @@ fn group_rotation_applies_after_member_translation() {
     );
     // (3, 0, 0) rotated 90 degrees about y goes to (0, 0, -3).
     let hit = scene
+        .world
         .intersect(&Ray::new(DVec3::new(0.0, 0.0, 5.0), -DVec3::Z))
         .expect("hit");
     assert_close(hit.point.position, DVec3::new(0.0, 0.0, -2.5));
@@ -87,11 +96,10 @@ fn index_one_dielectric_is_invisible() {
     "#;
     let walls = r#"Rectangle(center: (-1, 0, -3), edge_u: (2, 0, 0), edge_v: (0, 4, 0), material: "red"),
                    Rectangle(center: (1, 0, -3), edge_u: (2, 0, 0), edge_v: (0, 4, 0), material: "blue")"#;
-    let without = load(&format!("({backdrop} objects: [{walls}])")).scene;
+    let without = load(&format!("({backdrop} objects: [{walls}])"));
     let with = load(&format!(
         "({backdrop} objects: [{walls}, Sphere(radius: 1, material: \"air\"), Hyperboloid(material: \"air\", transform: (translate: (1.2, 0, 0)))])"
-    ))
-    .scene;
+    ));
     let (reference, _) = render_with_threads(&without, 1);
     let (image, stats) = render_with_threads(&with, 1);
     assert!(stats.counts.refraction > 0, "the sphere was traced through");

@@ -3,8 +3,9 @@
 
 use std::path::PathBuf;
 
-use rtx::render::{Framebuffer, RenderOptions, RenderStats, render};
-use rtx::scene::{LoadedScene, Scene, SceneOverrides, load_scene_text};
+use rtx::film::Framebuffer;
+use rtx::render::{RenderOptions, RenderStats, render};
+use rtx::scene::{LoadedScene, SceneOverrides, load_scene_text};
 
 /// Loads scene text that must be valid.
 pub fn load(text: &str) -> LoadedScene {
@@ -14,9 +15,10 @@ pub fn load(text: &str) -> LoadedScene {
     }
 }
 
-pub fn render_with_threads(scene: &Scene, threads: usize) -> (Framebuffer, RenderStats) {
+pub fn render_with_threads(scene: &LoadedScene, threads: usize) -> (Framebuffer, RenderStats) {
     render(
-        scene,
+        &scene.world,
+        &scene.settings,
         &RenderOptions {
             threads: Some(threads),
             ..RenderOptions::default()

@@ -1,0 +1,188 @@
+//! The open surface of a one-sheet hyperboloid about the y axis.
+//!
+//! `x^2 + z^2 - s^2 y^2 = a^2`, clipped to `y_min <= y <= y_max`: waist radius
+//! `a` at `y = 0`, radius `sqrt(a^2 + s^2 y^2)` elsewhere, asymptotic cone of
+//! slope `s`. The scene loader closes it with two cap discs into the report's
+//! compound object.
+//!
+//! Two degenerate cases matter. A ray parallel to the asymptotic cone makes
+//! the quadratic's leading coefficient vanish (handled by
+//! [`quadratic_roots`]); a ray lying on one of the surface's ruling lines
+//! makes every coefficient vanish and counts as a miss.
+
+use glam::DVec3;
+
+use crate::geometry::math::{difference_of_products, max_abs_component};
+use crate::geometry::quadratic::{QuadraticRoots, quadratic_roots};
+use crate::geometry::ray::{Ray, SurfacePoint, position_error_bound};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HyperboloidSurface {
+    pub waist_radius: f64,
+    pub slope: f64,
+    pub y_min: f64,
+    pub y_max: f64,
+}
+
+impl HyperboloidSurface {
+    /// The radius of the surface at height `y`.
+    pub fn radius_at(&self, y: f64) -> f64 {
+        self.waist_radius.hypot(self.slope * y)
+    }
+
+    fn implicit(&self, p: DVec3) -> f64 {
+        let s2 = self.slope * self.slope;
+        p.x * p.x + p.z * p.z - s2 * p.y * p.y - self.waist_radius * self.waist_radius
+    }
+
+    fn gradient(&self, p: DVec3) -> DVec3 {
+        DVec3::new(2.0 * p.x, -2.0 * self.slope * self.slope * p.y, 2.0 * p.z)
+    }
+
+    #[inline]
+    pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
+        let (o, d) = (ray.origin, ray.direction);
+        let s2 = self.slope * self.slope;
+        let a = d.x * d.x + d.z * d.z - s2 * d.y * d.y;
+        let h = o.x * d.x + o.z * d.z - s2 * o.y * d.y;
+        let c = o.x * o.x + o.z * o.z - s2 * o.y * o.y - self.waist_radius * self.waist_radius;
+        let discriminant = difference_of_products(h, h, a, c);
+        let within = |t: f64| {
+            let y = o.y + t * d.y;
+            t > 0.0 && t < ray.t_max && y >= self.y_min && y <= self.y_max
+        };
+        match quadratic_roots(a, h, c, discriminant) {
+            QuadraticRoots::None => None,
+            QuadraticRoots::One(t) => within(t).then_some(t),
+            QuadraticRoots::Two(t0, t1) => {
+                if within(t0) {
+                    Some(t0)
+                } else {
+                    within(t1).then_some(t1)
+                }
+            }
+        }
+    }
+
+    /// The hit refined by one Newton step along the gradient onto the
+    /// surface, with the outward (away from the axis) normal.
+    pub fn surface_point(&self, ray: &Ray, t: f64) -> SurfacePoint {
+        let raw = ray.at(t);
+        let gradient = self.gradient(raw);
+        let gradient_squared = gradient.length_squared();
+        let position = if gradient_squared > 0.0 {
+            raw - gradient * (self.implicit(raw) / gradient_squared)
+        } else {
+            raw
+        };
+        let normal_direction = self.gradient(position);
+        let normal = if normal_direction.length_squared() > 0.0 {
+            normal_direction.normalize()
+        } else {
+            DVec3::X
+        };
+        SurfacePoint {
+            position,
+            normal,
+            error_bound: position_error_bound(max_abs_component(position) + self.waist_radius),
+        }
+    }
+}
+
+impl HyperboloidSurface {
+    /// `u` is the angle around the axis as for the sphere, `v` runs from 0
+    /// at `y_max` to 1 at `y_min`.
+    pub fn texture_coordinates(&self, point: DVec3) -> glam::DVec2 {
+        glam::DVec2::new(
+            super::turn_fraction(point.x, -point.z),
+            ((self.y_max - point.y) / (self.y_max - self.y_min)).clamp(0.0, 1.0),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes::Shape;
+    use crate::geometry::shapes::test_support::*;
+
+    fn surface() -> HyperboloidSurface {
+        HyperboloidSurface {
+            waist_radius: 0.5,
+            slope: 1.0,
+            y_min: -1.0,
+            y_max: 1.0,
+        }
+    }
+
+    #[test]
+    fn hit_at_the_waist_from_outside() {
+        let p = hit(
+            &Shape::HyperboloidSurface(surface()),
+            &ray([3.0, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        )
+        .expect("hit");
+        assert_close(p.position, DVec3::new(0.5, 0.0, 0.0), 1e-12);
+        assert_close(p.normal, DVec3::X, 1e-12);
+    }
+
+    #[test]
+    fn normal_tilts_with_the_flare() {
+        let y = 0.75;
+        let r = surface().radius_at(y);
+        let p = hit(
+            &Shape::HyperboloidSurface(surface()),
+            &ray([3.0, y, 0.0], [-1.0, 0.0, 0.0]),
+        )
+        .expect("hit");
+        assert_close(p.position, DVec3::new(r, y, 0.0), 1e-12);
+        // Gradient (2x, -2 s^2 y, 2z) points outwards and downwards above the waist.
+        assert!(p.normal.x > 0.0 && p.normal.y < 0.0);
+        assert!((p.normal.length() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn clipped_above_y_max() {
+        assert!(
+            hit(
+                &Shape::HyperboloidSurface(surface()),
+                &ray([3.0, 1.2, 0.0], [-1.0, 0.0, 0.0])
+            )
+            .is_none()
+        );
+    }
+
+    #[test]
+    fn hit_from_inside_on_the_axis() {
+        let p = hit(
+            &Shape::HyperboloidSurface(surface()),
+            &ray([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        )
+        .expect("hit");
+        assert_close(p.position, DVec3::new(0.0, 0.0, 0.5), 1e-12);
+    }
+
+    #[test]
+    fn ray_parallel_to_the_asymptote_has_one_accurate_root() {
+        // Direction (1,1,0)/sqrt2 makes a = 0: a single root of the linear equation.
+        let r = ray([-2.0, 0.0, 0.0], [1.0, 1.0, 0.0]);
+        let t = surface().nearest_hit_distance(&r).expect("hit");
+        let p = r.at(t);
+        assert!(surface().implicit(p).abs() < 1e-12, "{p}");
+    }
+
+    #[test]
+    fn ray_on_a_ruling_line_is_a_finite_miss() {
+        // The line (a, 0, 0) + u (0, 1, s) lies in the surface: all coefficients vanish.
+        let r = ray([0.5, 0.0, 0.0], [0.0, 1.0, 1.0]);
+        assert!(surface().nearest_hit_distance(&r).is_none());
+    }
+
+    #[test]
+    fn tangent_at_the_waist_is_finite() {
+        let r = ray([0.5, 0.0, -3.0], [0.0, 0.0, 1.0]);
+        if let Some(p) = hit(&Shape::HyperboloidSurface(surface()), &r) {
+            assert!(p.position.is_finite() && p.normal.is_finite());
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! The closed set of primitive shapes, each in its own object space.
+//!
+//! Every shape answers two questions, split so the nearest-hit search stays
+//! cheap: [`Shape::nearest_hit_distance`] finds only the ray parameter, and
+//! [`Shape::surface_point`] builds the full hit (refined position, normal,
+//! error bound) once, for the winning shape alone. Dispatch is a `match` on a
+//! closed enum: no trait objects, no allocation.
+
+mod disc;
+mod hyperboloid;
+mod plane;
+mod rectangle;
+mod sphere;
+
+pub use disc::Disc;
+pub use hyperboloid::HyperboloidSurface;
+pub use plane::Plane;
+pub use rectangle::Rectangle;
+pub use sphere::Sphere;
+
+use crate::geometry::ray::{Ray, SurfacePoint};
+
+/// A primitive shape in object space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    Sphere(Sphere),
+    Plane(Plane),
+    Rectangle(Rectangle),
+    Disc(Disc),
+    HyperboloidSurface(HyperboloidSurface),
+}
+
+impl Shape {
+    /// The smallest `t` in `(0, ray.t_max)` where the ray meets the shape.
+    #[inline]
+    pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
+        match self {
+            Shape::Sphere(s) => s.nearest_hit_distance(ray),
+            Shape::Plane(s) => s.nearest_hit_distance(ray),
+            Shape::Rectangle(s) => s.nearest_hit_distance(ray),
+            Shape::Disc(s) => s.nearest_hit_distance(ray),
+            Shape::HyperboloidSurface(s) => s.nearest_hit_distance(ray),
+        }
+    }
+
+    /// The surface point at a `t` returned by `nearest_hit_distance`.
+    pub fn surface_point(&self, ray: &Ray, t: f64) -> SurfacePoint {
+        match self {
+            Shape::Sphere(s) => s.surface_point(ray, t),
+            Shape::Plane(s) => s.surface_point(ray, t),
+            Shape::Rectangle(s) => s.surface_point(ray, t),
+            Shape::Disc(s) => s.surface_point(ray, t),
+            Shape::HyperboloidSurface(s) => s.surface_point(ray, t),
+        }
+    }
+
+    /// A sphere (centre, radius) enclosing the shape in object space;
+    /// `None` for the unbounded plane.
+    pub fn bounding_sphere(&self) -> Option<(glam::DVec3, f64)> {
+        match self {
+            Shape::Sphere(s) => Some((s.center, s.radius)),
+            Shape::Plane(_) => None,
+            Shape::Rectangle(s) => Some((s.center, s.half_diagonal())),
+            Shape::Disc(s) => Some((s.center, s.radius)),
+            Shape::HyperboloidSurface(s) => {
+                let half_height = 0.5 * (s.y_max - s.y_min);
+                let widest = s.radius_at(s.y_min).max(s.radius_at(s.y_max));
+                Some((
+                    glam::DVec3::new(0.0, 0.5 * (s.y_min + s.y_max), 0.0),
+                    widest.hypot(half_height),
+                ))
+            }
+        }
+    }
+
+    /// Texture coordinates of an object-space point on the shape; see
+    /// `docs/scene-format.md` for each shape's mapping.
+    pub fn texture_coordinates(&self, point: glam::DVec3) -> glam::DVec2 {
+        match self {
+            Shape::Sphere(s) => s.texture_coordinates(point),
+            Shape::Plane(s) => s.texture_coordinates(point),
+            Shape::Rectangle(s) => s.texture_coordinates(point),
+            Shape::Disc(s) => s.texture_coordinates(point),
+            Shape::HyperboloidSurface(s) => s.texture_coordinates(point),
+        }
+    }
+}
+
+/// The intersection of a ray with the plane through `point` with unit
+/// `normal`: the parameter, or `None` when the ray is parallel to it.
+#[inline]
+pub(crate) fn plane_hit_parameter(ray: &Ray, point: glam::DVec3, normal: glam::DVec3) -> Option<f64> {
+    let denominator = normal.dot(ray.direction);
+    if denominator == 0.0 {
+        return None;
+    }
+    let t = normal.dot(point - ray.origin) / denominator;
+    (t > 0.0 && t < ray.t_max).then_some(t)
+}
+
+/// The point at `t` on a ray, projected back onto the plane through `point`
+/// with unit `normal`, with its error bound.
+pub(crate) fn point_on_plane(ray: &Ray, t: f64, point: glam::DVec3, normal: glam::DVec3) -> SurfacePoint {
+    let raw = ray.at(t);
+    let position = raw - normal * normal.dot(raw - point);
+    let magnitude =
+        crate::geometry::math::max_abs_component(position) + crate::geometry::math::max_abs_component(point);
+    SurfacePoint {
+        position,
+        normal,
+        error_bound: crate::geometry::ray::position_error_bound(magnitude),
+    }
+}
+
+/// The angle of `(x, -z)` around the y axis from +x as a fraction of a
+/// turn in [0, 1): increasing to the right seen from outside.
+pub(crate) fn turn_fraction(x: f64, minus_z: f64) -> f64 {
+    let turn = minus_z.atan2(x) / std::f64::consts::TAU;
+    let wrapped = turn.rem_euclid(1.0);
+    if wrapped >= 1.0 { 0.0 } else { wrapped }
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    use super::*;
+    use glam::DVec3;
+
+    pub fn ray(origin: [f64; 3], direction: [f64; 3]) -> Ray {
+        Ray::new(DVec3::from(origin), DVec3::from(direction).normalize())
+    }
+
+    pub fn assert_close(a: DVec3, b: DVec3, tolerance: f64) {
+        assert!(
+            (a - b).length() <= tolerance,
+            "{a} != {b} (tolerance {tolerance})"
+        );
+    }
+
+    pub fn hit(shape: &Shape, ray: &Ray) -> Option<SurfacePoint> {
+        shape
+            .nearest_hit_distance(ray)
+            .map(|t| shape.surface_point(ray, t))
+    }
+}

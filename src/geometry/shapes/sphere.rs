@@ -1,0 +1,128 @@
+//! Sphere, intersected with the precise discriminant form.
+
+use glam::DVec3;
+
+use crate::geometry::math::max_abs_component;
+use crate::geometry::quadratic::{nearest_root_in_range, quadratic_roots};
+use crate::geometry::ray::{Ray, SurfacePoint, position_error_bound};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    pub center: DVec3,
+    pub radius: f64,
+}
+
+impl Sphere {
+    /// With `f = origin - center`, `h = f.d` and `a = d.d`, the discriminant
+    /// `h^2 - a (f.f - r^2)` cancels catastrophically for far spheres; the
+    /// equal form `a (r^2 - |l|^2)`, where `l = f - (h/a) d` is the offset
+    /// of the closest approach from the centre, does not
+    /// (Haines et al., Ray Tracing Gems, ch. 7).
+    #[inline]
+    pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
+        let f = ray.origin - self.center;
+        let d = ray.direction;
+        let a = d.length_squared();
+        let h = f.dot(d);
+        let closest_offset_squared = (f - d * (h / a)).length_squared();
+        let discriminant = a * (self.radius * self.radius - closest_offset_squared);
+        if discriminant < 0.0 {
+            return None;
+        }
+        let c = f.length_squared() - self.radius * self.radius;
+        nearest_root_in_range(quadratic_roots(a, h, c, discriminant), ray.t_max)
+    }
+
+    /// The hit reprojected onto the sphere, which leaves an error of a few
+    /// ulps of the centre and radius.
+    pub fn surface_point(&self, ray: &Ray, t: f64) -> SurfacePoint {
+        let outward = ray.at(t) - self.center;
+        let length = outward.length();
+        let normal = if length > 0.0 { outward / length } else { DVec3::Y };
+        SurfacePoint {
+            position: self.center + normal * self.radius,
+            normal,
+            error_bound: position_error_bound(max_abs_component(self.center) + self.radius),
+        }
+    }
+}
+
+impl Sphere {
+    /// The report's mapping: `u` is the angle around +y from +x (a fraction
+    /// of a turn, increasing to the right seen from outside), `v` the angle
+    /// from the north pole (+y) over pi. At the poles `u` is undefined and
+    /// taken as 0: the whole top (bottom) row of an image meets there.
+    pub fn texture_coordinates(&self, point: DVec3) -> glam::DVec2 {
+        let d = (point - self.center) / self.radius;
+        glam::DVec2::new(
+            super::turn_fraction(d.x, -d.z),
+            crate::geometry::math::safe_acos(d.y) / std::f64::consts::PI,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes::Shape;
+    use crate::geometry::shapes::test_support::*;
+
+    fn unit_sphere() -> Shape {
+        Shape::Sphere(Sphere {
+            center: DVec3::ZERO,
+            radius: 1.0,
+        })
+    }
+
+    #[test]
+    fn hit_from_outside_has_outward_normal() {
+        let p = hit(&unit_sphere(), &ray([0.0, 0.0, -5.0], [0.0, 0.0, 1.0])).expect("hit");
+        assert_close(p.position, DVec3::new(0.0, 0.0, -1.0), 1e-12);
+        assert_close(p.normal, DVec3::new(0.0, 0.0, -1.0), 1e-12);
+    }
+
+    #[test]
+    fn miss_beside_the_sphere() {
+        assert!(hit(&unit_sphere(), &ray([0.0, 1.001, -5.0], [0.0, 0.0, 1.0])).is_none());
+    }
+
+    #[test]
+    fn tangent_ray_is_finite_either_way() {
+        let r = ray([0.0, 1.0, -5.0], [0.0, 0.0, 1.0]);
+        if let Some(p) = hit(&unit_sphere(), &r) {
+            assert!(p.position.is_finite() && p.normal.is_finite());
+            assert_close(p.position, DVec3::new(0.0, 1.0, 0.0), 1e-6);
+        }
+    }
+
+    #[test]
+    fn hit_from_inside_finds_the_far_wall() {
+        let p = hit(&unit_sphere(), &ray([0.0, 0.0, 0.0], [1.0, 0.0, 0.0])).expect("hit");
+        assert_close(p.position, DVec3::X, 1e-12);
+        assert_close(p.normal, DVec3::X, 1e-12);
+    }
+
+    #[test]
+    fn sphere_behind_the_ray_is_missed() {
+        assert!(hit(&unit_sphere(), &ray([0.0, 0.0, 5.0], [0.0, 0.0, 1.0])).is_none());
+    }
+
+    #[test]
+    fn far_small_sphere_is_hit_near_its_centre_line() {
+        let sphere = Shape::Sphere(Sphere {
+            center: DVec3::new(0.0, 0.0, 1e5),
+            radius: 1.0,
+        });
+        let p = hit(&sphere, &ray([0.0, 0.999, 0.0], [0.0, 0.0, 1.0])).expect("hit");
+        let expected_z = 1e5 - (1.0f64 - 0.999 * 0.999).sqrt();
+        assert!((p.position.z - expected_z).abs() < 1e-9, "{}", p.position.z);
+        assert!(hit(&sphere, &ray([0.0, 1.001, 0.0], [0.0, 0.0, 1.0])).is_none());
+    }
+
+    #[test]
+    fn t_max_limits_the_hit() {
+        let mut r = ray([0.0, 0.0, -5.0], [0.0, 0.0, 1.0]);
+        r.t_max = 3.0;
+        assert!(unit_sphere().nearest_hit_distance(&r).is_none());
+    }
+}

@@ -1,0 +1,165 @@
+//! Affine transforms between an object's own space and world space.
+//!
+//! Shapes intersect in their own (object) space, where their equations are
+//! simplest. A [`Transform`] stores both directions and the matrix for
+//! normals, so nothing is inverted per ray. Rays are mapped into object space
+//! without renormalising their direction, which keeps the ray parameter `t`
+//! identical in both spaces.
+
+use glam::{DAffine3, DMat3, DVec3};
+
+use crate::geometry::math::max_abs_component;
+use crate::geometry::ray::Ray;
+
+/// A non-singular affine map with its inverse and normal matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform {
+    world_from_object: DAffine3,
+    object_from_world: DAffine3,
+    /// Inverse transpose of the linear part, for normals.
+    normal_world_from_object: DMat3,
+    /// Infinity norm of the linear part: how much it can magnify an error.
+    magnification: f64,
+}
+
+impl Transform {
+    /// Builds a transform from its world-from-object map, or `None` when the
+    /// map is singular (or too close to singular to invert reliably).
+    pub fn new(world_from_object: DAffine3) -> Option<Self> {
+        let linear = world_from_object.matrix3;
+        let determinant = linear.determinant();
+        let column_scale = linear.x_axis.length() * linear.y_axis.length() * linear.z_axis.length();
+        if !determinant.is_finite() || column_scale == 0.0 {
+            return None;
+        }
+        // Relative determinant: 1 for a rotation-scale, 0 for a flattening map.
+        if (determinant / column_scale).abs() < 1e-12 {
+            return None;
+        }
+        let object_from_world = world_from_object.inverse();
+        let normal_world_from_object = linear.inverse().transpose();
+        let magnification = [linear.row(0), linear.row(1), linear.row(2)]
+            .iter()
+            .map(|row| row.abs().element_sum())
+            .fold(0.0, f64::max);
+        Some(Transform {
+            world_from_object,
+            object_from_world,
+            normal_world_from_object,
+            magnification,
+        })
+    }
+
+    /// Scale, then rotate about x, then y, then z (degrees), then translate.
+    pub fn from_scale_rotation_translation(
+        scale: DVec3,
+        rotation_degrees: DVec3,
+        translation: DVec3,
+    ) -> Option<Self> {
+        let rotation = DMat3::from_rotation_z(rotation_degrees.z.to_radians())
+            * DMat3::from_rotation_y(rotation_degrees.y.to_radians())
+            * DMat3::from_rotation_x(rotation_degrees.x.to_radians());
+        let linear = rotation * DMat3::from_diagonal(scale);
+        Transform::new(DAffine3::from_mat3_translation(linear, translation))
+    }
+
+    /// The transform that applies `self` first and then `outer`.
+    pub fn followed_by(&self, outer: &Transform) -> Option<Self> {
+        Transform::new(outer.world_from_object * self.world_from_object)
+    }
+
+    pub fn world_from_object(&self) -> &DAffine3 {
+        &self.world_from_object
+    }
+
+    /// Maps a world-space ray into object space, keeping `t` meaningful.
+    pub fn ray_to_object(&self, ray: &Ray) -> Ray {
+        Ray {
+            origin: self.object_from_world.transform_point3(ray.origin),
+            direction: self.object_from_world.transform_vector3(ray.direction),
+            t_max: ray.t_max,
+        }
+    }
+
+    pub fn point_to_object(&self, point: DVec3) -> DVec3 {
+        self.object_from_world.transform_point3(point)
+    }
+
+    pub fn point_to_world(&self, point: DVec3) -> DVec3 {
+        self.world_from_object.transform_point3(point)
+    }
+
+    /// Maps an object-space normal to a unit world-space normal.
+    pub fn normal_to_world(&self, normal: DVec3) -> DVec3 {
+        (self.normal_world_from_object * normal).normalize()
+    }
+
+    /// An upper bound on the world-space length of an object-space vector
+    /// of length `length` (the linear part's Frobenius norm bounds its
+    /// largest stretch).
+    pub fn length_bound_to_world(&self, length: f64) -> f64 {
+        let m = self.world_from_object.matrix3;
+        length * (m.x_axis.length_squared() + m.y_axis.length_squared() + m.z_axis.length_squared()).sqrt()
+    }
+
+    /// The world-space error bound of a point mapped from object space: the
+    /// object-space error magnified by the linear part, plus the rounding of
+    /// the mapping itself.
+    pub fn error_bound_to_world(&self, object_error: f64, world_point: DVec3) -> f64 {
+        object_error * self.magnification
+            + crate::geometry::ray::position_error_bound(max_abs_component(world_point))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zero_scale_is_singular() {
+        let t =
+            Transform::from_scale_rotation_translation(DVec3::new(1.0, 0.0, 1.0), DVec3::ZERO, DVec3::ZERO);
+        assert!(t.is_none());
+    }
+
+    #[test]
+    fn scale_applies_before_rotation_and_translation() {
+        let t = Transform::from_scale_rotation_translation(
+            DVec3::new(2.0, 1.0, 1.0),
+            DVec3::new(0.0, 0.0, 90.0),
+            DVec3::new(0.0, 0.0, 5.0),
+        )
+        .expect("non-singular");
+        // (1,0,0) -> scaled (2,0,0) -> rotated about z to (0,2,0) -> (0,2,5).
+        let p = t.point_to_world(DVec3::X);
+        assert!((p - DVec3::new(0.0, 2.0, 5.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn normals_stay_perpendicular_under_non_uniform_scale() {
+        let t =
+            Transform::from_scale_rotation_translation(DVec3::new(4.0, 1.0, 1.0), DVec3::ZERO, DVec3::ZERO)
+                .expect("non-singular");
+        // The plane x + y = 1 has normal (1,1,0); its tangent (1,-1,0) maps to (4,-1,0).
+        let normal = t.normal_to_world(DVec3::new(1.0, 1.0, 0.0));
+        let tangent = t
+            .world_from_object()
+            .transform_vector3(DVec3::new(1.0, -1.0, 0.0));
+        assert!(normal.dot(tangent).abs() < 1e-12);
+        assert!((normal.length() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn object_space_ray_keeps_the_parameter() {
+        let t = Transform::from_scale_rotation_translation(
+            DVec3::splat(3.0),
+            DVec3::new(10.0, 20.0, 30.0),
+            DVec3::new(1.0, 2.0, 3.0),
+        )
+        .expect("non-singular");
+        let ray = Ray::new(DVec3::new(0.5, -1.0, 2.0), DVec3::new(0.0, 0.6, 0.8));
+        let local = t.ray_to_object(&ray);
+        let back = t.point_to_world(local.at(2.5));
+        assert!((back - ray.at(2.5)).length() < 1e-12);
+    }
+}

@@ -1,0 +1,311 @@
+//! The Whitted tracer: the colour seen along one camera ray.
+//!
+//! Whitted shading is linear in the colours of the secondary rays it spawns:
+//! `colour = local + w_r * trace(reflected) + w_t * trace(refracted)`. So
+//! instead of recursing (400 mirror bounces would need 400 stack frames on a
+//! worker thread), the tracer keeps a work list of pending rays, each with
+//! the weight its colour contributes to the pixel, and sums as it goes. The
+//! list lives in a [`TraceScratch`] reused across rays, so tracing allocates
+//! nothing once it has warmed up, and stack use is constant at any depth.
+//!
+//! Branches whose weight falls below [`MIN_RAY_WEIGHT`] are dropped: a glass
+//! panel splits every ray in two, and 2^400 branches are not traceable. A
+//! perfect mirror has weight 1, so mirror chains always run to full depth.
+
+use glam::DVec3;
+
+use super::RayCounts;
+use super::visibility::{VisibilityEstimate, estimate_visibility};
+use crate::accel::SurfaceHit;
+use crate::color::Color;
+use crate::geometry::math::orthonormal_basis;
+use crate::geometry::ray::{Ray, SurfacePoint};
+use crate::render::RenderSettings;
+use crate::sampling::{FIRST_SHADING_DIMENSION, SampleKey, concentric_disc, sobol_owen_2d};
+use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
+use crate::shading::light::Light;
+use crate::shading::material::Material;
+use crate::world::World;
+
+/// Weight below which a secondary branch is not traced: 1/16 of one 8-bit
+/// step at full brightness.
+pub const MIN_RAY_WEIGHT: f64 = 1.0 / (255.0 * 16.0);
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum RayKind {
+    Camera,
+    Reflection,
+    Refraction,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct PendingRay {
+    ray: Ray,
+    /// Share of this ray's colour in the pixel.
+    weight: Color,
+    /// Bounces since the camera ray.
+    depth: u32,
+    kind: RayKind,
+    /// Per-unit-length attenuation along this ray: the medium's absorption
+    /// plus, for rays leaving a non-mirror reflector, its distance falloff.
+    extinction: Color,
+}
+
+/// Per-thread memory of the tracer, reused from ray to ray.
+#[derive(Debug, Default)]
+pub struct TraceScratch {
+    pending: Vec<PendingRay>,
+    /// Variance of the last camera ray's colour that comes from soft-shadow
+    /// estimates (per channel), for the noise estimate at one sample per
+    /// pixel.
+    pub shadow_variance: Color,
+}
+
+/// The colour along a camera ray, with every ray it causes counted. `key`
+/// identifies the pixel sample; every random choice derives from it.
+pub fn trace_camera_ray(
+    world: &World,
+    settings: &RenderSettings,
+    ray: Ray,
+    key: &SampleKey,
+    scratch: &mut TraceScratch,
+    counts: &mut RayCounts,
+) -> Color {
+    let mut next_dimension = FIRST_SHADING_DIMENSION;
+    scratch.shadow_variance = Color::ZERO;
+    let pending = &mut scratch.pending;
+    pending.clear();
+    pending.push(PendingRay {
+        ray,
+        weight: Color::ONE,
+        depth: 0,
+        kind: RayKind::Camera,
+        extinction: Color::ZERO,
+    });
+    let mut total = Color::ZERO;
+    while let Some(current) = pending.pop() {
+        match current.kind {
+            RayKind::Camera => counts.camera += 1,
+            RayKind::Reflection => counts.reflection += 1,
+            RayKind::Refraction => counts.refraction += 1,
+        }
+        let Some(hit) = world.intersect(&current.ray) else {
+            total += current.weight * world.background;
+            continue;
+        };
+        let weight = if current.extinction == Color::ZERO {
+            current.weight
+        } else {
+            current.weight * (-current.extinction * hit.distance).exp()
+        };
+        let material = world.material_of(&hit);
+        let mut sampler = ShadowSampler {
+            key,
+            next_dimension: &mut next_dimension,
+            variance: Color::ZERO,
+        };
+        let local = shade_direct(
+            world,
+            settings,
+            &hit,
+            &current.ray,
+            material,
+            &mut sampler,
+            counts,
+        );
+        let factor = weight * world.base_color(&hit, material);
+        total += factor * local;
+        scratch.shadow_variance += factor * factor * sampler.variance;
+        if current.depth < settings.reflection_depth {
+            spawn_secondary_rays(settings, &hit, &current, weight, material, pending);
+        }
+    }
+    total
+}
+
+/// The normal on the side the ray arrived from.
+fn facing_normal(normal: DVec3, incoming: DVec3) -> DVec3 {
+    if normal.dot(incoming) < 0.0 {
+        normal
+    } else {
+        -normal
+    }
+}
+
+/// Ambient plus, for each light the point sees, Phong diffuse and (with
+/// `FullPhong`) specular terms. With `Shadow` on, one shadow ray per light
+/// decides whether the light is seen; any object blocks it, the hit object
+/// included, as in the report.
+fn shade_direct(
+    world: &World,
+    settings: &RenderSettings,
+    hit: &SurfaceHit,
+    ray: &Ray,
+    material: &Material,
+    sampler: &mut ShadowSampler,
+    counts: &mut RayCounts,
+) -> Color {
+    let point = &hit.point;
+    let normal = facing_normal(point.normal, ray.direction);
+    let to_viewer = -ray.direction;
+    let mut color = material.ambient * world.ambient;
+    for light in &world.lights {
+        let to_light = light.position - point.position;
+        let distance = to_light.length();
+        if distance == 0.0 {
+            continue;
+        }
+        let light_direction = to_light / distance;
+        let cos_light = normal.dot(light_direction);
+        if cos_light <= 0.0 {
+            continue;
+        }
+        let emission = light.emission_factor(-light_direction);
+        if emission == 0.0 {
+            continue;
+        }
+        let visibility = if settings.mode.shadow {
+            let visibility =
+                light_visibility(world, settings, point, light, light_direction, sampler, counts);
+            if visibility.fraction == 0.0 {
+                continue;
+            }
+            visibility
+        } else {
+            VisibilityEstimate {
+                fraction: 1.0,
+                rays_cast: 0,
+            }
+        };
+        let mut response = material.diffuse * cos_light;
+        if settings.mode.full_phong && material.specular != Color::ZERO {
+            let mirrored = normal * (2.0 * cos_light) - light_direction;
+            let cos_highlight = mirrored.dot(to_viewer);
+            if cos_highlight > 0.0 {
+                response += material.specular * cos_highlight.powf(material.shininess);
+            }
+        }
+        let contribution = light.radiance * emission * response;
+        color += contribution * visibility.fraction;
+        sampler.variance += contribution * contribution * visibility.variance();
+    }
+    color
+}
+
+/// Hands out one random dimension per light visibility estimate, and
+/// collects the variance those estimates add to the shading point.
+struct ShadowSampler<'a> {
+    key: &'a SampleKey,
+    next_dimension: &'a mut u32,
+    variance: Color,
+}
+
+/// The fraction of `light` seen from `point`: one ray at its centre for
+/// hard shadows, or the soft-shadow estimate over its disc.
+fn light_visibility(
+    world: &World,
+    settings: &RenderSettings,
+    point: &SurfacePoint,
+    light: &Light,
+    light_direction: DVec3,
+    sampler: &mut ShadowSampler,
+    counts: &mut RayCounts,
+) -> VisibilityEstimate {
+    counts.light_queries += 1;
+    let Some(ray_count) = settings.sampling.soft_shadow_rays else {
+        counts.shadow += 1;
+        let (shadow_ray, _) = point.spawn_ray_towards(light.position);
+        let fraction = if world.occluded(&shadow_ray) { 0.0 } else { 1.0 };
+        return VisibilityEstimate {
+            fraction,
+            rays_cast: 1,
+        };
+    };
+    let scramble = sampler.key.hash(*sampler.next_dimension) as u32;
+    *sampler.next_dimension += 1;
+    let (disc_u, disc_v) = orthonormal_basis(light_direction);
+    let estimate = estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
+        let offset = concentric_disc(sobol_owen_2d(index, scramble)) * light.radius;
+        let target = light.position + disc_u * offset.x + disc_v * offset.y;
+        let (shadow_ray, _) = point.spawn_ray_towards(target);
+        world.occluded(&shadow_ray)
+    });
+    counts.shadow += u64::from(estimate.rays_cast);
+    estimate
+}
+
+fn spawn_secondary_rays(
+    settings: &RenderSettings,
+    hit: &SurfaceHit,
+    parent: &PendingRay,
+    weight: Color,
+    material: &Material,
+    pending: &mut Vec<PendingRay>,
+) {
+    let direction = parent.ray.direction;
+    let push = |pending: &mut Vec<PendingRay>, new_direction: DVec3, share: Color, kind, extinction| {
+        let weight = weight * share;
+        if weight.max_element() >= MIN_RAY_WEIGHT {
+            pending.push(PendingRay {
+                ray: hit.point.spawn_ray(new_direction),
+                weight,
+                depth: parent.depth + 1,
+                kind,
+                extinction,
+            });
+        }
+    };
+    match material.refractive_index {
+        Some(index) if settings.mode.reflection || settings.mode.refraction => {
+            let entering = direction.dot(hit.point.normal) < 0.0;
+            let normal = facing_normal(hit.point.normal, direction);
+            let eta_ratio = if entering { 1.0 / index } else { index };
+            let cos_incident = (-direction.dot(normal)).clamp(0.0, 1.0);
+            let reflectance = fresnel_dielectric(cos_incident, eta_ratio);
+            if settings.mode.reflection {
+                push(
+                    pending,
+                    reflect(direction, normal),
+                    Color::splat(reflectance),
+                    RayKind::Reflection,
+                    parent.extinction,
+                );
+            }
+            if settings.mode.refraction
+                && let Some(cos_refracted) = refracted_cosine(cos_incident, eta_ratio)
+            {
+                let refracted =
+                    (direction * eta_ratio + normal * (eta_ratio * cos_incident - cos_refracted)).normalize();
+                let medium = if entering {
+                    material.absorption
+                } else {
+                    Color::ZERO
+                };
+                push(
+                    pending,
+                    refracted,
+                    Color::splat(1.0 - reflectance),
+                    RayKind::Refraction,
+                    medium,
+                );
+            }
+        }
+        Some(_) => {}
+        None if settings.mode.reflection && material.reflectivity > 0.0 => {
+            let falloff = if material.perfect_mirror {
+                0.0
+            } else {
+                material.reflection_falloff
+            };
+            let normal = facing_normal(hit.point.normal, direction);
+            push(
+                pending,
+                reflect(direction, normal),
+                Color::splat(material.reflectivity),
+                RayKind::Reflection,
+                parent.extinction + Color::splat(falloff),
+            );
+        }
+        None => {}
+    }
+}

@@ -1,0 +1,115 @@
+//! What a render did and what it cost: ray counts, time, threads and the
+//! render's estimate of its own noise. Its `Display` is the summary line
+//! `rtx render` prints, so every front end reports a render the same way.
+
+use std::fmt;
+
+use crate::integrator::RayCounts;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderStats {
+    pub counts: RayCounts,
+    pub seconds: f64,
+    pub threads: usize,
+    pub samples_per_pixel: u32,
+    /// Size of the rendered area in pixels.
+    pub width: u32,
+    pub height: u32,
+    /// The render's estimate of its own noise.
+    pub noise: NoiseEstimate,
+    /// Decoded textures the world holds: how many, and their bytes.
+    pub textures: TextureMemory,
+}
+
+/// Decoded texture memory of a world.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TextureMemory {
+    pub count: usize,
+    pub bytes: usize,
+}
+
+/// An image's noise, estimated from the render itself (no reference): the
+/// root mean square over pixels and channels of each pixel's standard
+/// error, in linear units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NoiseEstimate {
+    /// From the spread of each pixel's samples (two or more per pixel):
+    /// sample standard deviation / sqrt(spp).
+    SampleVariance(f64),
+    /// One sample per pixel with soft shadows: from the binomial variance
+    /// of each soft-shadow estimate, propagated to the pixel.
+    ShadowRayVariance(f64),
+    /// One sample per pixel and no soft shadows: nothing is random, the
+    /// image has no noise (aliasing is error, not noise).
+    Deterministic,
+}
+
+impl NoiseEstimate {
+    /// The RMS standard error (0 when deterministic).
+    pub fn rms(&self) -> f64 {
+        match self {
+            NoiseEstimate::SampleVariance(rms) | NoiseEstimate::ShadowRayVariance(rms) => *rms,
+            NoiseEstimate::Deterministic => 0.0,
+        }
+    }
+}
+
+impl RenderStats {
+    pub fn rays_per_second(&self) -> f64 {
+        if self.seconds > 0.0 {
+            self.counts.total() as f64 / self.seconds
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The summary line, without the output file's name: size, rays by kind,
+/// time, throughput, threads, samples and noise, the non-finite guard's
+/// count and, when the world has any, texture memory.
+impl fmt::Display for RenderStats {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let c = &self.counts;
+        write!(
+            f,
+            "{}x{}, rays: {} camera, {} shadow, {} reflection, {} refraction; {:.3} s, {:.2} Mrays/s, {} thread{}",
+            self.width,
+            self.height,
+            c.camera,
+            c.shadow,
+            c.reflection,
+            c.refraction,
+            self.seconds,
+            self.rays_per_second() / 1e6,
+            self.threads,
+            if self.threads == 1 { "" } else { "s" },
+        )?;
+        match self.noise {
+            NoiseEstimate::SampleVariance(noise) => write!(
+                f,
+                "; {} spp, noise (RMS standard error, from sample variance) {noise:.5}",
+                self.samples_per_pixel
+            )?,
+            NoiseEstimate::ShadowRayVariance(noise) => write!(
+                f,
+                "; 1 spp, noise (RMS standard error, from shadow-ray variance) {noise:.5}"
+            )?,
+            NoiseEstimate::Deterministic => f.write_str("; 1 spp, noise 0 (nothing sampled at random)")?,
+        }
+        // Always shown, so a guard that fires cannot go unnoticed.
+        write!(
+            f,
+            "; {} non-finite samples replaced by black",
+            c.non_finite_samples
+        )?;
+        if self.textures.count > 0 {
+            write!(
+                f,
+                "; textures: {} loaded, {:.1} KiB",
+                self.textures.count,
+                self.textures.bytes as f64 / 1024.0
+            )?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,208 @@
+//! Assets: the files a scene refers to besides its own text, read in one
+//! pass after validation.
+//!
+//! Validation only *requests* an asset (an image texture today, meshes
+//! later), by the path the file writes and the element path that asked for
+//! it. This pass reads each requested file once (two paths naming the same
+//! file share one decoded copy), reports unreadable files at the element
+//! that named them, and warns about missing files of unused materials
+//! without loading them.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::diagnostics::{Diagnostic, Severity};
+use super::source_map::SourceMap;
+use crate::color::srgb_to_linear;
+use crate::shading::texture::{ImageTexture, Pattern};
+use crate::world::World;
+
+/// An image some used material needs.
+#[derive(Clone, Debug, PartialEq)]
+struct ImageRequest {
+    /// The file, relative paths joined to the scene's folder.
+    file: PathBuf,
+    /// The element path of the first `path` field that named it.
+    element_path: String,
+}
+
+/// An image of a material no object uses: checked, never loaded.
+#[derive(Clone, Debug, PartialEq)]
+struct UnusedImage {
+    file: PathBuf,
+    element_path: String,
+    material: String,
+}
+
+/// The files validation found the scene needs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AssetRequests {
+    /// Folder that relative paths start from.
+    base_directory: PathBuf,
+    images: Vec<ImageRequest>,
+    image_by_file: BTreeMap<PathBuf, usize>,
+    unused_images: Vec<UnusedImage>,
+}
+
+impl AssetRequests {
+    /// Requests for the scene file `scene_file` (its folder resolves
+    /// relative paths).
+    pub fn new(scene_file: &str) -> AssetRequests {
+        AssetRequests {
+            base_directory: Path::new(scene_file)
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_default(),
+            ..AssetRequests::default()
+        }
+    }
+
+    /// The index the image at `path` (as the file writes it) will have.
+    pub fn request_image(&mut self, path: &str, element_path: &str) -> usize {
+        let file = self.base_directory.join(path);
+        if let Some(index) = self.image_by_file.get(&file) {
+            return *index;
+        }
+        self.images.push(ImageRequest {
+            file: file.clone(),
+            element_path: element_path.to_string(),
+        });
+        self.image_by_file.insert(file, self.images.len() - 1);
+        self.images.len() - 1
+    }
+
+    /// Notes the image of the unused material `material`, to warn if it is
+    /// missing.
+    pub fn note_unused_image(&mut self, path: &str, element_path: &str, material: &str) {
+        self.unused_images.push(UnusedImage {
+            file: self.base_directory.join(path),
+            element_path: element_path.to_string(),
+            material: material.to_string(),
+        });
+    }
+
+    /// Whether the scene needs no files.
+    pub fn is_empty(&self) -> bool {
+        self.images.is_empty()
+    }
+}
+
+/// Reads every requested asset into `world`, appending a located finding
+/// for each file that cannot be used.
+pub fn load_assets(
+    requests: &AssetRequests,
+    world: &mut World,
+    file: &str,
+    source_map: &SourceMap,
+    diagnostics: &mut Vec<Diagnostic>,
+) {
+    let mut report = |severity, element_path: &str, message: String| {
+        diagnostics.push(Diagnostic {
+            severity,
+            file: file.to_string(),
+            path: element_path.to_string(),
+            location: source_map.locate(element_path),
+            message,
+        });
+    };
+    // Requests naming one file through different paths share one copy.
+    let mut image_by_canonical: BTreeMap<PathBuf, usize> = BTreeMap::new();
+    let mut image_of_request = Vec::with_capacity(requests.images.len());
+    for request in &requests.images {
+        let key = std::fs::canonicalize(&request.file).unwrap_or_else(|_| request.file.clone());
+        if let Some(index) = image_by_canonical.get(&key) {
+            image_of_request.push(*index);
+            continue;
+        }
+        match decode_image(&request.file) {
+            Ok(decoded) => {
+                world.images.push(decoded);
+                image_by_canonical.insert(key, world.images.len() - 1);
+                image_of_request.push(world.images.len() - 1);
+            }
+            Err(reason) => {
+                report(
+                    Severity::Error,
+                    &request.element_path,
+                    format!("cannot use texture {}: {reason}", request.file.display()),
+                );
+                // The scene is rejected; the index only keeps the list aligned.
+                image_of_request.push(0);
+            }
+        }
+    }
+    for material in &mut world.materials {
+        if let Some(texture) = &mut material.texture
+            && let Pattern::Image { image, .. } = &mut texture.pattern
+        {
+            *image = image_of_request[*image];
+        }
+    }
+    for unused in &requests.unused_images {
+        if !unused.file.is_file() {
+            report(
+                Severity::Warning,
+                &unused.element_path,
+                format!(
+                    "texture {} of the unused material \"{}\" does not exist (not loaded)",
+                    unused.file.display(),
+                    unused.material
+                ),
+            );
+        }
+    }
+}
+
+/// Why an image could not be used as a texture.
+#[derive(Debug, thiserror::Error)]
+pub enum TextureError {
+    #[error("file not found")]
+    Missing,
+    #[error("cannot read the file: {0}")]
+    Unreadable(std::io::Error),
+    #[error("the file is empty")]
+    Empty,
+    #[error("unsupported image format ({0}); use PNG, BMP, JPEG, TGA or PNM")]
+    Unsupported(String),
+    #[error("the image is corrupt: {0}")]
+    Corrupt(String),
+}
+
+/// Decodes an image file from sRGB into linear texels.
+pub fn decode_image(path: &Path) -> Result<ImageTexture, TextureError> {
+    let bytes = std::fs::read(path).map_err(|error| match error.kind() {
+        std::io::ErrorKind::NotFound => TextureError::Missing,
+        _ => TextureError::Unreadable(error),
+    })?;
+    if bytes.is_empty() {
+        return Err(TextureError::Empty);
+    }
+    let format = image::guess_format(&bytes)
+        .or_else(|_| image::ImageFormat::from_path(path))
+        .map_err(|error| TextureError::Unsupported(error.to_string()))?;
+    let decoded = image::load_from_memory_with_format(&bytes, format).map_err(|error| match error {
+        image::ImageError::Unsupported(e) => TextureError::Unsupported(e.to_string()),
+        other => TextureError::Corrupt(other.to_string()),
+    })?;
+    let rgb = decoded.to_rgb8();
+    if rgb.width() == 0 || rgb.height() == 0 {
+        return Err(TextureError::Empty);
+    }
+    let to_linear: Vec<f32> = (0..=255u8)
+        .map(|v| srgb_to_linear(f64::from(v) / 255.0) as f32)
+        .collect();
+    let texels = rgb
+        .pixels()
+        .map(|p| {
+            [
+                to_linear[p.0[0] as usize],
+                to_linear[p.0[1] as usize],
+                to_linear[p.0[2] as usize],
+            ]
+        })
+        .collect();
+    let mut texture =
+        ImageTexture::from_linear_texels(rgb.width(), rgb.height(), texels).ok_or(TextureError::Empty)?;
+    texture.path = path.to_path_buf();
+    Ok(texture)
+}

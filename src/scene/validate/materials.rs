@@ -1,0 +1,179 @@
+//! `materials`: Phong coefficients, reflection and refraction, presets, and
+//! the table that builds each material on its first use by an object.
+
+use std::collections::BTreeMap;
+
+use super::{Validator, join};
+use crate::scene::assets::AssetRequests;
+use crate::scene::description::{MaterialDescription, SceneDescription, TextureDescription};
+use crate::scene::diagnostics::closest_name;
+use crate::shading::material::{DEFAULT_MATERIAL_NAME, Material, PRESET_NAMES};
+
+/// Materials as objects reach them: built on first use, in first-use order.
+pub(super) struct MaterialTable<'d> {
+    defined: &'d BTreeMap<String, MaterialDescription>,
+    built: Vec<Material>,
+    index_by_name: BTreeMap<String, usize>,
+}
+
+impl<'d> MaterialTable<'d> {
+    pub(super) fn new(defined: &'d BTreeMap<String, MaterialDescription>) -> Self {
+        MaterialTable {
+            defined,
+            built: Vec::new(),
+            index_by_name: BTreeMap::new(),
+        }
+    }
+
+    /// Whether an object reached the material `name`.
+    pub(super) fn is_used(&self, name: &str) -> bool {
+        self.index_by_name.contains_key(name)
+    }
+
+    pub(super) fn into_built(self) -> Vec<Material> {
+        self.built
+    }
+}
+
+impl Validator<'_> {
+    /// Every `preset` a material starts from must exist.
+    pub(super) fn presets(&mut self, description: &SceneDescription) {
+        for (name, material) in &description.materials {
+            if let Some(preset) = &material.preset
+                && Material::preset(preset).is_none()
+            {
+                let path = format!("materials.{name}.preset");
+                let hint = closest_name(preset, PRESET_NAMES)
+                    .map(|s| format!("; did you mean \"{s}\"?"))
+                    .unwrap_or_else(|| format!("; presets are {}", PRESET_NAMES.join(", ")));
+                self.error(&path, format!("unknown preset \"{preset}\"{hint}"));
+            }
+        }
+    }
+
+    /// Warns about materials no object uses, and notes their image files
+    /// for the asset pass to check (they are not loaded).
+    pub(super) fn unused_materials(
+        &mut self,
+        description: &SceneDescription,
+        table: &MaterialTable,
+        assets: &mut AssetRequests,
+    ) {
+        for (name, material) in &description.materials {
+            if !table.is_used(name) {
+                self.warning(
+                    &format!("materials.{name}"),
+                    format!("material \"{name}\" is defined but no object uses it"),
+                );
+                if let Some(TextureDescription::Image(image)) = &material.texture {
+                    assets.note_unused_image(&image.path, &format!("materials.{name}.texture.path"), name);
+                }
+            }
+        }
+    }
+
+    /// Resolves a material name to its index, building it on first use.
+    pub(super) fn material(
+        &mut self,
+        name: &str,
+        path: &str,
+        table: &mut MaterialTable,
+        assets: &mut AssetRequests,
+    ) -> usize {
+        if let Some(index) = table.index_by_name.get(name) {
+            return *index;
+        }
+        let material = if let Some(description) = table.defined.get(name) {
+            self.build_material(name, description, assets)
+        } else if let Some(preset) = Material::preset(name) {
+            preset
+        } else if name == DEFAULT_MATERIAL_NAME {
+            Material::plain(name)
+        } else {
+            let candidates = table
+                .defined
+                .keys()
+                .map(String::as_str)
+                .chain(PRESET_NAMES)
+                .collect::<Vec<_>>();
+            let hint = match closest_name(name, candidates.iter().copied()) {
+                Some(suggestion) => format!("; did you mean \"{suggestion}\"?"),
+                None => format!(
+                    "; define it under `materials` or use one of {}",
+                    PRESET_NAMES.join(", ")
+                ),
+            };
+            self.error(path, format!("unknown material \"{name}\"{hint}"));
+            Material::plain(name)
+        };
+        table.built.push(material);
+        table
+            .index_by_name
+            .insert(name.to_string(), table.built.len() - 1);
+        table.built.len() - 1
+    }
+
+    fn build_material(
+        &mut self,
+        name: &str,
+        d: &MaterialDescription,
+        assets: &mut AssetRequests,
+    ) -> Material {
+        let path = format!("materials.{name}");
+        let mut m = d
+            .preset
+            .as_deref()
+            .and_then(Material::preset)
+            .unwrap_or_else(|| Material::plain(name));
+        m.name = name.to_string();
+        if let Some(diffuse) = d.diffuse {
+            m.diffuse = self.color(&join(&path, "diffuse"), diffuse);
+            if d.preset.is_none() && d.ambient.is_none() {
+                m.ambient = m.diffuse;
+            }
+        }
+        if let Some(ambient) = d.ambient {
+            m.ambient = self.color(&join(&path, "ambient"), ambient);
+        }
+        if let Some(specular) = d.specular {
+            m.specular = self.color(&join(&path, "specular"), specular);
+        }
+        if let Some(shininess) = d.shininess {
+            m.shininess = self.non_negative(&join(&path, "shininess"), shininess, "shininess");
+        }
+        if let Some(reflectivity) = d.reflectivity {
+            let field = join(&path, "reflectivity");
+            if self.finite(&field, reflectivity) && !(0.0..=1.0).contains(&reflectivity) {
+                self.error(
+                    &field,
+                    format!("reflectivity must be in [0, 1], got {reflectivity}"),
+                );
+            }
+            m.reflectivity = reflectivity;
+        }
+        if let Some(perfect) = d.perfect_mirror {
+            m.perfect_mirror = perfect;
+            if perfect && d.reflectivity.is_none() {
+                m.reflectivity = 1.0;
+            }
+        }
+        if let Some(index) = d.refractive_index {
+            let field = join(&path, "refractive_index");
+            if self.finite(&field, index) && index < 1.0 {
+                self.error(&field, format!("refractive index must be >= 1, got {index}"));
+            }
+            m.refractive_index = Some(index);
+        }
+        if let Some(absorption) = d.absorption {
+            m.absorption = self.color(&join(&path, "absorption"), absorption);
+        }
+        if let Some(falloff) = d.reflection_falloff {
+            m.reflection_falloff =
+                self.non_negative(&join(&path, "reflection_falloff"), falloff, "reflection_falloff");
+        }
+        if let Some(texture) = &d.texture {
+            m.texture = self.texture(texture, &join(&path, "texture"), assets);
+        }
+        m
+    }
+}

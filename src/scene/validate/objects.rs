@@ -1,0 +1,166 @@
+//! `objects`: shapes with their material and transform, groups flattened
+//! into primitives that share the composed transform. A hyperboloid is the
+//! report's compound: the surface plus, with `caps`, two discs.
+
+use glam::DVec3;
+
+use super::materials::MaterialTable;
+use super::{Validator, join};
+use crate::accel::Primitive;
+use crate::geometry::shapes::{Disc, HyperboloidSurface, Plane, Rectangle, Shape, Sphere};
+use crate::geometry::transform::Transform;
+use crate::scene::assets::AssetRequests;
+use crate::scene::description::ObjectDescription;
+use crate::shading::material::DEFAULT_MATERIAL_NAME;
+use crate::world::SceneElement;
+
+/// What validating objects builds up.
+pub(super) struct ObjectContext<'a, 'd> {
+    pub materials: &'a mut MaterialTable<'d>,
+    pub assets: &'a mut AssetRequests,
+    pub primitives: &'a mut Vec<Primitive>,
+    pub elements: &'a mut Vec<SceneElement>,
+}
+
+impl Validator<'_> {
+    /// Validates one object (a group recursively) and appends its
+    /// primitives; `parent_transform` and `inherited_material` come from
+    /// the enclosing group.
+    pub(super) fn object(
+        &mut self,
+        object: &ObjectDescription,
+        path: &str,
+        parent_transform: Option<&Transform>,
+        inherited_material: Option<&str>,
+        context: &mut ObjectContext,
+    ) {
+        let (material_name, transform_description) = match object {
+            ObjectDescription::Sphere(d) => (&d.material, d.transform.as_ref()),
+            ObjectDescription::Plane(d) => (&d.material, d.transform.as_ref()),
+            ObjectDescription::Rectangle(d) => (&d.material, d.transform.as_ref()),
+            ObjectDescription::Disc(d) => (&d.material, d.transform.as_ref()),
+            ObjectDescription::Hyperboloid(d) => (&d.material, d.transform.as_ref()),
+            ObjectDescription::Group(d) => (&d.material, d.transform.as_ref()),
+        };
+        let Ok(transform) = self.transform(transform_description, path, parent_transform) else {
+            return;
+        };
+        let material_name = material_name
+            .as_deref()
+            .or(inherited_material)
+            .unwrap_or(DEFAULT_MATERIAL_NAME);
+
+        if let ObjectDescription::Group(group) = object {
+            for (index, member) in group.objects.iter().enumerate() {
+                let member_path = format!("{path}.objects[{index}]");
+                self.object(
+                    member,
+                    &member_path,
+                    transform.as_ref(),
+                    Some(material_name),
+                    context,
+                );
+            }
+            if group.objects.is_empty() {
+                self.warning(path, "group has no objects");
+            }
+            return;
+        }
+
+        let material_path = join(path, "material");
+        let material = self.material(material_name, &material_path, context.materials, context.assets);
+        context.elements.push(SceneElement {
+            path: path.to_string(),
+            location: self.source_map.locate(path),
+        });
+        let element = context.elements.len() - 1;
+        let primitives = &mut *context.primitives;
+        let mut add = |shape: Shape, material: usize| {
+            primitives.push(Primitive::new(shape, transform, material, element))
+        };
+        match object {
+            ObjectDescription::Sphere(d) => {
+                let center = self.point(&join(path, "center"), d.center);
+                let radius = self.positive(&join(path, "radius"), d.radius, "radius");
+                add(Shape::Sphere(Sphere { center, radius }), material);
+            }
+            ObjectDescription::Plane(d) => {
+                let point = self.point(&join(path, "point"), d.point);
+                let normal = self.direction(&join(path, "normal"), d.normal);
+                add(Shape::Plane(Plane { point, normal }), material);
+            }
+            ObjectDescription::Rectangle(d) => {
+                let center = self.point(&join(path, "center"), d.center);
+                let edge_u = self.point(&join(path, "edge_u"), d.edge_u);
+                let edge_v = self.point(&join(path, "edge_v"), d.edge_v);
+                match Rectangle::new(center, edge_u, edge_v) {
+                    Some(rectangle) => add(Shape::Rectangle(rectangle), material),
+                    None => self.error(
+                        &join(path, "edge_u"),
+                        "edge_u and edge_v must be non-zero and not parallel",
+                    ),
+                }
+            }
+            ObjectDescription::Disc(d) => {
+                let center = self.point(&join(path, "center"), d.center);
+                let normal = self.direction(&join(path, "normal"), d.normal);
+                let radius = self.positive(&join(path, "radius"), d.radius, "radius");
+                add(
+                    Shape::Disc(Disc {
+                        center,
+                        normal,
+                        radius,
+                    }),
+                    material,
+                );
+            }
+            ObjectDescription::Hyperboloid(d) => {
+                let waist_radius = self.positive(&join(path, "waist_radius"), d.waist_radius, "waist_radius");
+                let slope = self.non_negative(&join(path, "slope"), d.slope, "slope");
+                let y_ok =
+                    self.finite(&join(path, "y_min"), d.y_min) & self.finite(&join(path, "y_max"), d.y_max);
+                if y_ok && d.y_min >= d.y_max {
+                    self.error(
+                        &join(path, "y_max"),
+                        format!(
+                            "y_max ({}) must be greater than y_min ({}); the surface would be empty",
+                            d.y_max, d.y_min
+                        ),
+                    );
+                }
+                let surface = HyperboloidSurface {
+                    waist_radius,
+                    slope,
+                    y_min: d.y_min,
+                    y_max: d.y_max,
+                };
+                add(Shape::HyperboloidSurface(surface), material);
+                if d.caps {
+                    let cap_material = match &d.cap_material {
+                        Some(name) => self.material(
+                            name,
+                            &join(path, "cap_material"),
+                            context.materials,
+                            context.assets,
+                        ),
+                        None => material,
+                    };
+                    for (y, normal) in [(d.y_min, -DVec3::Y), (d.y_max, DVec3::Y)] {
+                        let cap = Disc {
+                            center: DVec3::new(0.0, y, 0.0),
+                            normal,
+                            radius: surface.radius_at(y),
+                        };
+                        context.primitives.push(Primitive::new(
+                            Shape::Disc(cap),
+                            transform,
+                            cap_material,
+                            element,
+                        ));
+                    }
+                }
+            }
+            ObjectDescription::Group(_) => unreachable!("groups return above"),
+        }
+    }
+}

@@ -1,0 +1,107 @@
+//! `render`: the report's mode flags (after `--enable`/`--disable`), the
+//! sample counts they imply, and the bounce limit.
+
+use super::{MAX_REFLECTION_DEPTH, MAX_SAMPLES_PER_PIXEL, SceneOverrides, Validator};
+use crate::render::{RenderMode, SamplingSettings};
+use crate::sampling::SamplerKind;
+use crate::scene::description::{DEFAULT_MODE, ModeFlag, RenderDescription, SamplerName};
+
+/// The runtime sampler for the one the file names.
+fn sampler_kind(name: SamplerName) -> SamplerKind {
+    match name {
+        SamplerName::Stratified => SamplerKind::Stratified,
+        SamplerName::Sobol => SamplerKind::Sobol,
+    }
+}
+
+impl Validator<'_> {
+    pub(super) fn mode(
+        &mut self,
+        render: &RenderDescription,
+        overrides: &SceneOverrides,
+    ) -> (RenderMode, SamplingSettings, u32) {
+        let mut flags: Vec<(ModeFlag, String)> = match &render.mode {
+            Some(mode) => mode
+                .iter()
+                .enumerate()
+                .map(|(i, f)| (*f, format!("render.mode[{i}]")))
+                .collect(),
+            None => DEFAULT_MODE
+                .iter()
+                .map(|f| (*f, "render.mode".to_string()))
+                .collect(),
+        };
+        for flag in &overrides.enable {
+            flags.push((*flag, "render.mode".to_string()));
+        }
+        flags.retain(|(flag, _)| !overrides.disable.contains(flag));
+        let mut mode = RenderMode::default();
+        let mut sampling = SamplingSettings {
+            sampler: overrides.sampler.unwrap_or(sampler_kind(render.sampler)),
+            early_exit: overrides.early_exit.unwrap_or(render.early_exit),
+            ..SamplingSettings::default()
+        };
+        let mut antialiasing: Option<ModeFlag> = None;
+        let mut soft_shadow: Option<ModeFlag> = None;
+        for (flag, path) in &flags {
+            match flag {
+                ModeFlag::FullPhong => mode.full_phong = true,
+                ModeFlag::Shadow => mode.shadow = true,
+                ModeFlag::Reflection => mode.reflection = true,
+                ModeFlag::Refraction => mode.refraction = true,
+                ModeFlag::Multithread => mode.multithread = true,
+                ModeFlag::SSAA4 | ModeFlag::SSAA16 | ModeFlag::SSAA36 | ModeFlag::SSAA64 => {
+                    match antialiasing {
+                        Some(previous) if previous != *flag => self.error(
+                            path,
+                            format!("{flag} conflicts with {previous}; keep one anti-aliasing flag"),
+                        ),
+                        _ => {
+                            antialiasing = Some(*flag);
+                            sampling.samples_per_pixel = flag.samples_per_pixel().unwrap_or(1);
+                        }
+                    }
+                }
+                ModeFlag::SoftShadowLow | ModeFlag::SoftShadowHigh | ModeFlag::SoftShadowExtreme => {
+                    match soft_shadow {
+                        Some(previous) if previous != *flag => self.error(
+                            path,
+                            format!("{flag} conflicts with {previous}; keep one soft-shadow flag"),
+                        ),
+                        _ => {
+                            soft_shadow = Some(*flag);
+                            sampling.soft_shadow_rays = flag.soft_shadow_rays();
+                        }
+                    }
+                }
+            }
+        }
+        if sampling.soft_shadow_rays.is_some() && !mode.shadow {
+            let path = flags
+                .iter()
+                .find(|(flag, _)| flag.soft_shadow_rays().is_some())
+                .map_or("render.mode".to_string(), |(_, path)| path.clone());
+            self.error(
+                &path,
+                "soft shadows need the Shadow flag; add Shadow to render.mode",
+            );
+        }
+        if let Some(spp) = overrides.samples_per_pixel {
+            if spp == 0 || spp > MAX_SAMPLES_PER_PIXEL {
+                self.error(
+                    "render.mode",
+                    format!("samples per pixel must be between 1 and {MAX_SAMPLES_PER_PIXEL}, got {spp} (from --spp)"),
+                );
+            }
+            sampling.samples_per_pixel = spp;
+        }
+        let depth = overrides.reflection_depth.unwrap_or(render.reflection_depth);
+        if depth > MAX_REFLECTION_DEPTH {
+            self.error(
+                "render.reflection_depth",
+                format!("must be at most {MAX_REFLECTION_DEPTH}, got {depth}"),
+            );
+        }
+        (mode, sampling, depth)
+    }
+}

@@ -1,0 +1,87 @@
+//! The validated world: geometry, materials, lights and textures, the part
+//! of a scene that does not change from one render of it to the next.
+//!
+//! A [`World`] is built once by [`crate::scene::validate`] and then only
+//! read: a convergence sweep, a tile or a watch loop renders it many times
+//! with different [`crate::render::RenderSettings`] by reference, so decoded
+//! texels are never copied. Every primitive keeps the element path and file
+//! location it came from, for diagnostics.
+
+use crate::accel::{Accelerator, Primitive, SurfaceHit};
+use crate::color::Color;
+use crate::geometry::ray::Ray;
+use crate::scene::source_map::Location;
+use crate::shading::light::Light;
+use crate::shading::material::Material;
+use crate::shading::texture::ImageTexture;
+
+/// Where a scene element came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneElement {
+    /// Element path such as `objects[3]` or `objects[0].objects[1]`.
+    pub path: String,
+    pub location: Option<Location>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct World {
+    /// Colour of rays that leave the scene.
+    pub background: Color,
+    /// Global ambient light.
+    pub ambient: Color,
+    /// Only the materials that objects use, in first-use order.
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    pub primitives: Vec<Primitive>,
+    pub elements: Vec<SceneElement>,
+    /// Decoded image textures, each file once, only those a used material
+    /// needs.
+    pub images: Vec<ImageTexture>,
+    pub accelerator: Accelerator,
+}
+
+impl World {
+    /// The nearest hit along `ray` within `(0, ray.t_max)`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+        self.accelerator.intersect(&self.primitives, ray)
+    }
+
+    /// Whether anything lies along `ray` within `(0, ray.t_max)`.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.accelerator.occluded(&self.primitives, ray)
+    }
+
+    /// The texture colour at a hit, or white for an untextured material.
+    pub fn base_color(&self, hit: &SurfaceHit, material: &Material) -> Color {
+        match &material.texture {
+            None => Color::ONE,
+            Some(texture) => {
+                let uv = self.primitives[hit.primitive]
+                    .shape
+                    .texture_coordinates(hit.object_position);
+                texture.evaluate(uv, &self.images)
+            }
+        }
+    }
+
+    /// Bytes held by decoded textures.
+    pub fn texture_memory_bytes(&self) -> usize {
+        self.images.iter().map(ImageTexture::memory_bytes).sum()
+    }
+
+    pub fn material_of(&self, hit: &SurfaceHit) -> &Material {
+        &self.materials[self.primitives[hit.primitive].material]
+    }
+
+    /// Whether any material the scene uses is a dielectric.
+    pub fn has_dielectrics(&self) -> bool {
+        self.materials.iter().any(Material::is_dielectric)
+    }
+
+    /// The element a primitive came from.
+    pub fn element_of(&self, primitive: usize) -> &SceneElement {
+        &self.elements[self.primitives[primitive].element]
+    }
+}
