@@ -112,7 +112,7 @@ fn marble(size: u32) -> RgbImage {
 fn checker(size: u32, squares: u32) -> RgbImage {
     let cell = size / squares;
     RgbImage::from_fn(size, size, |x, y| {
-        if ((x / cell) + (y / cell)) % 2 == 0 {
+        if ((x / cell) + (y / cell)).is_multiple_of(2) {
             Rgb([235, 235, 225])
         } else {
             Rgb([40, 40, 50])

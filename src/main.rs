@@ -238,10 +238,10 @@ fn run_diff(args: DiffArgs) -> ExitCode {
         eprintln!("rtx: {error}");
         ExitCode::from(2)
     };
-    if let Some(output) = &args.output {
-        if let Err(error) = OutputFormat::from_path(output) {
-            return failure(&error);
-        }
+    if let Some(output) = &args.output
+        && let Err(error) = OutputFormat::from_path(output)
+    {
+        return failure(&error);
     }
     let (expected, expected_provenance) = match read_image(&args.expected) {
         Ok(read) => read,

@@ -7,13 +7,27 @@
 //! texels are never copied. Every primitive keeps the element path and file
 //! location it came from, for diagnostics.
 
+use std::fmt;
+
 use crate::accel::{Accelerator, Primitive, SurfaceHit};
 use crate::color::Color;
 use crate::geometry::ray::Ray;
-use crate::scene::source_map::Location;
 use crate::shading::light::Light;
 use crate::shading::material::Material;
 use crate::shading::texture::ImageTexture;
+
+/// A 1-based line and column (in characters).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Location {
+    pub line: usize,
+    pub column: usize,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}", self.line, self.column)
+    }
+}
 
 /// Where a scene element came from.
 #[derive(Clone, Debug, PartialEq)]

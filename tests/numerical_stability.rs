@@ -62,10 +62,10 @@ fn convex_objects_do_not_shadow_themselves_at_any_scale() {
             let light = hit.point.position + towards * (20.0 * scale);
             let (shadow_ray, _) = hit.point.spawn_ray_towards(light);
             tested += 1;
-            if let Some(blocker) = scene.world.intersect(&shadow_ray) {
-                if blocker.distance < 1e-6 * scale {
-                    acne += 1;
-                }
+            if let Some(blocker) = scene.world.intersect(&shadow_ray)
+                && blocker.distance < 1e-6 * scale
+            {
+                acne += 1;
             }
         }
         assert!(tested > 1000, "scale {scale}: only {tested} points tested");

@@ -56,10 +56,10 @@ impl Primitive {
     /// the primitive.
     #[inline]
     pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
-        if let Some(bound) = &self.bound {
-            if !bound.may_hit(ray) {
-                return None;
-            }
+        if let Some(bound) = &self.bound
+            && !bound.may_hit(ray)
+        {
+            return None;
         }
         match &self.transform {
             None => self.shape.nearest_hit_distance(ray),

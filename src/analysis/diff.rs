@@ -28,26 +28,26 @@ impl DiffTolerance {
     /// Each limit the metrics exceed, as a sentence.
     pub fn violations(&self, metrics: &DiffMetrics) -> Vec<String> {
         let mut violations = Vec::new();
-        if let Some(limit) = self.max_rmse {
-            if metrics.rmse > limit {
-                violations.push(format!("RMSE {:.6} exceeds --max-rmse {limit}", metrics.rmse));
-            }
+        if let Some(limit) = self.max_rmse
+            && metrics.rmse > limit
+        {
+            violations.push(format!("RMSE {:.6} exceeds --max-rmse {limit}", metrics.rmse));
         }
-        if let Some(limit) = self.max_abs {
-            if metrics.max_abs > limit {
-                violations.push(format!(
-                    "max difference {} exceeds --max-abs {limit}",
-                    metrics.max_abs
-                ));
-            }
+        if let Some(limit) = self.max_abs
+            && metrics.max_abs > limit
+        {
+            violations.push(format!(
+                "max difference {} exceeds --max-abs {limit}",
+                metrics.max_abs
+            ));
         }
-        if let Some(limit) = self.max_fraction {
-            if metrics.differing_fraction > limit {
-                violations.push(format!(
-                    "{:.6} of pixels differ by more than {}, exceeding --max-fraction {limit}",
-                    metrics.differing_fraction, metrics.pixel_threshold
-                ));
-            }
+        if let Some(limit) = self.max_fraction
+            && metrics.differing_fraction > limit
+        {
+            violations.push(format!(
+                "{:.6} of pixels differ by more than {}, exceeding --max-fraction {limit}",
+                metrics.differing_fraction, metrics.pixel_threshold
+            ));
         }
         violations
     }

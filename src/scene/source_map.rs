@@ -9,20 +9,8 @@
 //! `materials.floor`, `objects[0].objects[2].transform.scale`.
 
 use std::collections::HashMap;
-use std::fmt;
 
-/// A 1-based line and column (in characters).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub struct Location {
-    pub line: usize,
-    pub column: usize,
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}", self.line, self.column)
-    }
-}
+pub use crate::world::Location;
 
 /// Element path to location.
 #[derive(Clone, Debug, Default)]

@@ -11,7 +11,7 @@
 //! Validation does no I/O. Files the scene refers to are collected as
 //! [`AssetRequests`] and read afterwards by [`crate::scene::assets`].
 //!
-//! One file per element kind: [`camera`](self::camera), render mode,
+//! One file per element kind: camera, render mode,
 //! materials, textures, lights, transforms, objects, and the cross-checks
 //! that need the whole world (unused materials and flags, lights inside
 //! solids).
