@@ -149,7 +149,7 @@ fn rtx_shadow_rates(scale: f64) -> (f64, f64) {
             continue;
         }
         tested += 1;
-        let (shadow_ray, _) = hit
+        let shadow_ray = hit
             .point
             .spawn_ray_towards(hit.point.position + light_direction * (20.0 * scale));
         if scene

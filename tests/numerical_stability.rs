@@ -60,7 +60,7 @@ fn convex_objects_do_not_shadow_themselves_at_any_scale() {
                 continue;
             }
             let light = hit.point.position + towards * (20.0 * scale);
-            let (shadow_ray, _) = hit.point.spawn_ray_towards(light);
+            let shadow_ray = hit.point.spawn_ray_towards(light);
             tested += 1;
             if let Some(blocker) = scene.world.intersect(&shadow_ray)
                 && blocker.distance < 1e-6 * scale

@@ -17,6 +17,10 @@ pub struct Primitive {
     pub material: usize,
     /// Index into the world's elements (where in the file it came from).
     pub element: usize,
+    /// Whether the primitive is part of a closed surface (a sphere, a
+    /// capped hyperboloid), so that its normal separates an inside from an
+    /// outside. Refraction into an open surface has no inside to enter.
+    pub encloses_volume: bool,
     /// For transformed bounded shapes: a world-space sphere around the
     /// shape, tested first so most rays skip the transform.
     bound: Option<BoundingSphere>,
@@ -35,7 +39,13 @@ pub struct SurfaceHit {
 
 impl Primitive {
     /// A primitive, with the bounding sphere it earns when transformed.
-    pub fn new(shape: Shape, transform: Option<Transform>, material: usize, element: usize) -> Primitive {
+    pub fn new(
+        shape: Shape,
+        transform: Option<Transform>,
+        material: usize,
+        element: usize,
+        encloses_volume: bool,
+    ) -> Primitive {
         let bound = transform.as_ref().and_then(|t| {
             let (center, radius) = shape.bounding_sphere()?;
             Some(BoundingSphere::with_margin(
@@ -48,6 +58,7 @@ impl Primitive {
             transform,
             material,
             element,
+            encloses_volume,
             bound,
         }
     }

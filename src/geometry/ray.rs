@@ -7,7 +7,11 @@
 //! conservative absolute bound on its position error, and every secondary ray
 //! is born through [`SurfacePoint::spawn_ray`] or
 //! [`SurfacePoint::spawn_ray_towards`], which push the origin past that bound
-//! along the normal, to the side the new ray travels. The bound scales with the
+//! along the normal, to the side the new ray travels. Which side that is is
+//! decided by one test, [`SurfacePoint::side_towards`], so a shading point
+//! that sees a light and the shadow ray it sends can never disagree, and
+//! shadow rays stop [`shadow_stop_short`] of their target by the same kind
+//! of bound. The bound scales with the
 //! magnitude of the coordinates, so the rule holds at 1e-6 and at 1e6 alike.
 
 use glam::DVec3;
@@ -46,10 +50,6 @@ impl Ray {
 /// an error of a few ulps; 64 leaves a wide margin at no visible cost.
 pub const POSITION_ERROR_ULPS: f64 = 64.0;
 
-/// Fraction of the distance to a target point that a shadow ray covers, so a
-/// surface that passes exactly through a light does not occlude it.
-pub const SHADOW_RAY_REACH: f64 = 1.0 - 1e-9;
-
 /// The absolute error bound for a position whose largest coordinate
 /// magnitude is `magnitude`.
 pub fn position_error_bound(magnitude: f64) -> f64 {
@@ -66,17 +66,42 @@ pub struct SurfacePoint {
     pub error_bound: f64,
 }
 
+/// How far short of its target a shadow ray stops, so that a surface
+/// passing through the target within rounding does not occlude it: the
+/// same error bound as for positions, at the magnitude of the target and of
+/// the distance to it (the rounding of a hit's `t` scales with both).
+pub fn shadow_stop_short(target: DVec3, distance: f64) -> f64 {
+    position_error_bound(target.abs().max_element() + distance)
+}
+
 impl SurfacePoint {
+    /// How far an origin moves along the normal to clear the error bound.
+    fn offset_distance(&self) -> f64 {
+        self.error_bound * self.normal.abs().element_sum()
+    }
+
+    /// The side of the surface a direction points to: `normal` or
+    /// `-normal`. Every decision about sides (is a light above the surface,
+    /// which way does a ray leave) goes through this one test.
+    pub fn side_towards(&self, direction: DVec3) -> DVec3 {
+        if self.normal.dot(direction) < 0.0 {
+            -self.normal
+        } else {
+            self.normal
+        }
+    }
+
+    /// The position pushed past the error bound to the side `side_normal`
+    /// (`normal` or `-normal`).
+    pub fn offset_origin_on_side(&self, side_normal: DVec3) -> DVec3 {
+        self.position + side_normal * self.offset_distance()
+    }
+
     /// The origin for a ray leaving this point in `direction`: the position
     /// pushed along the normal past the error bound, on the side that
     /// `direction` points to.
     pub fn offset_origin(&self, direction: DVec3) -> DVec3 {
-        let distance = self.error_bound * self.normal.abs().element_sum();
-        if self.normal.dot(direction) < 0.0 {
-            self.position - self.normal * distance
-        } else {
-            self.position + self.normal * distance
-        }
+        self.offset_origin_on_side(self.side_towards(direction))
     }
 
     /// A ray leaving the surface in the unit `direction`.
@@ -84,26 +109,29 @@ impl SurfacePoint {
         Ray::new(self.offset_origin(direction), direction)
     }
 
-    /// A ray from the surface towards `target` that stops just short of it,
-    /// and the distance to `target`. Used for shadow rays.
-    pub fn spawn_ray_towards(&self, target: DVec3) -> (Ray, f64) {
-        let towards = target - self.position;
-        let origin = self.offset_origin(towards);
+    /// A shadow ray from the side `side_normal` of the surface towards
+    /// `target`, stopping [`shadow_stop_short`] of it. The caller has
+    /// decided that `target` lies on that side.
+    pub fn spawn_ray_towards_from_side(&self, target: DVec3, side_normal: DVec3) -> Ray {
+        let origin = self.offset_origin_on_side(side_normal);
         let to_target = target - origin;
         let distance = to_target.length();
         let direction = if distance > 0.0 {
             to_target / distance
         } else {
-            self.normal
+            side_normal
         };
-        (
-            Ray {
-                origin,
-                direction,
-                t_max: distance * SHADOW_RAY_REACH,
-            },
-            distance,
-        )
+        Ray {
+            origin,
+            direction,
+            t_max: (distance - shadow_stop_short(target, distance)).max(0.0),
+        }
+    }
+
+    /// A ray from the surface towards `target` that stops short of it, on
+    /// the side `target` lies. Used for shadow rays.
+    pub fn spawn_ray_towards(&self, target: DVec3) -> Ray {
+        self.spawn_ray_towards_from_side(target, self.side_towards(target - self.position))
     }
 }
 
@@ -129,9 +157,8 @@ mod tests {
             normal: DVec3::Y,
             error_bound: 1e-12,
         };
-        let (ray, distance) = point.spawn_ray_towards(DVec3::new(0.0, 2.0, 0.0));
-        assert!((distance - 2.0).abs() < 1e-9);
-        assert!(ray.t_max < distance);
+        let ray = point.spawn_ray_towards(DVec3::new(0.0, 2.0, 0.0));
+        assert!(ray.t_max < 2.0 && ray.t_max > 2.0 - 2e-12);
         assert!((ray.direction.length() - 1.0).abs() < 1e-15);
     }
 }

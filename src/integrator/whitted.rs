@@ -11,10 +11,18 @@
 //! Branches whose weight falls below [`MIN_RAY_WEIGHT`] are dropped: a glass
 //! panel splits every ray in two, and 2^400 branches are not traceable. A
 //! perfect mirror has weight 1, so mirror chains always run to full depth.
+//!
+//! Attenuation along a segment is `exp(-(a + k) t)`: `a` is the absorption
+//! of the medium the ray travels in (see [`super::media`]), `k` the
+//! `reflection_falloff` of the one non-mirror reflector the segment leaves,
+//! if any. Each reflector's falloff applies to its own outgoing segment
+//! only, so a path through reflectors A then B is weighted
+//! `r_A exp(-k_A t_A) r_B exp(-k_B t_B)`, as the scene format documents.
 
 use glam::DVec3;
 
 use super::RayCounts;
+use super::media::MediumStack;
 use super::visibility::{VisibilityEstimate, estimate_visibility};
 use crate::accel::SurfaceHit;
 use crate::color::Color;
@@ -49,6 +57,8 @@ struct PendingRay {
     /// Per-unit-length attenuation along this ray: the medium's absorption
     /// plus, for rays leaving a non-mirror reflector, its distance falloff.
     extinction: Color,
+    /// The dielectric solids enclosing the ray.
+    media: MediumStack,
 }
 
 /// Per-thread memory of the tracer, reused from ray to ray.
@@ -81,6 +91,7 @@ pub fn trace_camera_ray(
         depth: 0,
         kind: RayKind::Camera,
         extinction: Color::ZERO,
+        media: MediumStack::default(),
     });
     let mut total = Color::ZERO;
     while let Some(current) = pending.pop() {
@@ -99,6 +110,10 @@ pub fn trace_camera_ray(
             current.weight * (-current.extinction * hit.distance).exp()
         };
         let material = world.material_of(&hit);
+        if let Some(continued) = past_false_interface(world, &hit, &current, weight) {
+            pending.push(continued);
+            continue;
+        }
         let mut sampler = ShadowSampler {
             key,
             next_dimension: &mut next_dimension,
@@ -117,7 +132,7 @@ pub fn trace_camera_ray(
         total += factor * local;
         scratch.shadow_variance += factor * factor * sampler.variance;
         if current.depth < settings.reflection_depth {
-            spawn_secondary_rays(settings, &hit, &current, weight, material, pending);
+            spawn_secondary_rays(world, settings, &hit, &current, weight, material, pending);
         }
     }
     total
@@ -133,7 +148,7 @@ fn facing_normal(normal: DVec3, incoming: DVec3) -> DVec3 {
 }
 
 /// Ambient plus, for each light the point sees, Phong diffuse and (with
-/// `FullPhong`) specular terms. With `Shadow` on, one shadow ray per light
+/// `FullPhong`) specular terms, both weighted by the cosine at the light. With `Shadow` on, one shadow ray per light
 /// decides whether the light is seen; any object blocks it, the hit object
 /// included, as in the report.
 fn shade_direct(
@@ -151,22 +166,32 @@ fn shade_direct(
     let mut color = material.ambient * world.ambient;
     for light in &world.lights {
         let to_light = light.position - point.position;
+        // One decision for "is the light above this side of the surface",
+        // shared with the shadow ray's origin offset.
+        if point.side_towards(to_light) != normal {
+            continue;
+        }
         let distance = to_light.length();
         if distance == 0.0 {
             continue;
         }
         let light_direction = to_light / distance;
-        let cos_light = normal.dot(light_direction);
-        if cos_light <= 0.0 {
-            continue;
-        }
+        let cos_light = normal.dot(light_direction).max(0.0);
         let emission = light.emission_factor(-light_direction);
         if emission == 0.0 {
             continue;
         }
         let visibility = if settings.mode.shadow {
-            let visibility =
-                light_visibility(world, settings, point, light, light_direction, sampler, counts);
+            let visibility = light_visibility(
+                world,
+                settings,
+                point,
+                normal,
+                light,
+                light_direction,
+                sampler,
+                counts,
+            );
             if visibility.fraction == 0.0 {
                 continue;
             }
@@ -182,7 +207,10 @@ fn shade_direct(
             let mirrored = normal * (2.0 * cos_light) - light_direction;
             let cos_highlight = mirrored.dot(to_viewer);
             if cos_highlight > 0.0 {
-                response += material.specular * cos_highlight.powf(material.shininess);
+                // Weighted by n.l like the diffuse term, so a highlight fades
+                // out as the light reaches the horizon instead of switching
+                // off there at full strength.
+                response += material.specular * (cos_highlight.powf(material.shininess) * cos_light);
             }
         }
         let contribution = light.radiance * emission * response;
@@ -200,12 +228,17 @@ struct ShadowSampler<'a> {
     variance: Color,
 }
 
-/// The fraction of `light` seen from `point`: one ray at its centre for
-/// hard shadows, or the soft-shadow estimate over its disc.
+/// The fraction of `light` seen from the `side` (a unit normal) of
+/// `point`: one ray at its centre for hard shadows, or the soft-shadow
+/// estimate over its disc. Disc points below the side's horizon count as
+/// occluded without a ray: no light from there reaches this side, and a ray
+/// towards them would start on the other side of an open surface.
+#[allow(clippy::too_many_arguments)]
 fn light_visibility(
     world: &World,
     settings: &RenderSettings,
     point: &SurfacePoint,
+    side: DVec3,
     light: &Light,
     light_direction: DVec3,
     sampler: &mut ShadowSampler,
@@ -214,7 +247,7 @@ fn light_visibility(
     counts.light_queries += 1;
     let Some(ray_count) = settings.sampling.soft_shadow_rays else {
         counts.shadow += 1;
-        let (shadow_ray, _) = point.spawn_ray_towards(light.position);
+        let shadow_ray = point.spawn_ray_towards_from_side(light.position, side);
         let fraction = if world.occluded(&shadow_ray) { 0.0 } else { 1.0 };
         return VisibilityEstimate {
             fraction,
@@ -227,14 +260,61 @@ fn light_visibility(
     let estimate = estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
         let offset = concentric_disc(sobol_owen_2d(index, scramble)) * light.radius;
         let target = light.position + disc_u * offset.x + disc_v * offset.y;
-        let (shadow_ray, _) = point.spawn_ray_towards(target);
+        if point.side_towards(target - point.position) != side {
+            return true;
+        }
+        let shadow_ray = point.spawn_ray_towards_from_side(target, side);
         world.occluded(&shadow_ray)
     });
     counts.shadow += u64::from(estimate.rays_cast);
     estimate
 }
 
+/// At a false interface (leaving a dielectric that is not the innermost
+/// medium the ray is in) the ray goes on unbent and unshaded, without that
+/// medium; see [`super::media`].
+fn past_false_interface(
+    world: &World,
+    hit: &SurfaceHit,
+    current: &PendingRay,
+    weight: Color,
+) -> Option<PendingRay> {
+    let primitive = &world.primitives[hit.primitive];
+    let material = primitive.material;
+    let leaving = current.ray.direction.dot(hit.point.normal) >= 0.0;
+    let false_interface = primitive.encloses_volume
+        && world.materials[material].is_dielectric()
+        && leaving
+        && current.media.current() != Some(material)
+        && current.media.contains(material);
+    false_interface.then(|| {
+        let media = current.media.left(material);
+        PendingRay {
+            ray: hit.point.spawn_ray(current.ray.direction),
+            weight,
+            extinction: medium_absorption(world, &media),
+            media,
+            ..*current
+        }
+    })
+}
+
+/// Absorption per unit length inside the innermost medium (0 in air).
+fn medium_absorption(world: &World, media: &MediumStack) -> Color {
+    media
+        .current()
+        .map_or(Color::ZERO, |material| world.materials[material].absorption)
+}
+
+/// Refractive index of a medium (1 for air).
+fn medium_index(world: &World, medium: Option<usize>) -> f64 {
+    medium
+        .and_then(|material| world.materials[material].refractive_index)
+        .unwrap_or(1.0)
+}
+
 fn spawn_secondary_rays(
+    world: &World,
     settings: &RenderSettings,
     hit: &SurfaceHit,
     parent: &PendingRay,
@@ -243,7 +323,12 @@ fn spawn_secondary_rays(
     pending: &mut Vec<PendingRay>,
 ) {
     let direction = parent.ray.direction;
-    let push = |pending: &mut Vec<PendingRay>, new_direction: DVec3, share: Color, kind, extinction| {
+    let push = |pending: &mut Vec<PendingRay>,
+                new_direction: DVec3,
+                share: Color,
+                kind,
+                media: MediumStack,
+                falloff: f64| {
         let weight = weight * share;
         if weight.max_element() >= MIN_RAY_WEIGHT {
             pending.push(PendingRay {
@@ -251,15 +336,61 @@ fn spawn_secondary_rays(
                 weight,
                 depth: parent.depth + 1,
                 kind,
-                extinction,
+                extinction: medium_absorption(world, &media) + Color::splat(falloff),
+                media,
             });
         }
     };
+    let primitive = &world.primitives[hit.primitive];
     match material.refractive_index {
         Some(index) if settings.mode.reflection || settings.mode.refraction => {
             let entering = direction.dot(hit.point.normal) < 0.0;
             let normal = facing_normal(hit.point.normal, direction);
-            let eta_ratio = if entering { 1.0 / index } else { index };
+            if !primitive.encloses_volume {
+                // An open surface has no inside: it is a thin sheet whose
+                // two faces reflect the Fresnel share with every internal
+                // bounce, 2R / (1 + R), and pass the rest undeviated.
+                let cos_incident = (-direction.dot(normal)).clamp(0.0, 1.0);
+                let single = fresnel_dielectric(cos_incident, 1.0 / index);
+                let reflectance = 2.0 * single / (1.0 + single);
+                if settings.mode.reflection {
+                    let share = Color::splat(reflectance);
+                    push(
+                        pending,
+                        reflect(direction, normal),
+                        share,
+                        RayKind::Reflection,
+                        parent.media,
+                        0.0,
+                    );
+                }
+                if settings.mode.refraction {
+                    let share = Color::splat(1.0 - reflectance);
+                    push(pending, direction, share, RayKind::Refraction, parent.media, 0.0);
+                }
+                return;
+            }
+            let this = primitive.material;
+            // Indices on the incident and the transmitted side, and the
+            // media the transmitted ray is in.
+            let (incident_index, transmitted_index, transmitted_media) = if entering {
+                (
+                    medium_index(world, parent.media.current()),
+                    index,
+                    parent.media.entered(this),
+                )
+            } else if parent.media.current() == Some(this) {
+                (
+                    index,
+                    medium_index(world, parent.media.outside_current()),
+                    parent.media.left(this),
+                )
+            } else {
+                // Leaving a solid the ray was not known to be in (the camera
+                // starts inside it): the far side is the current medium.
+                (index, medium_index(world, parent.media.current()), parent.media)
+            };
+            let eta_ratio = incident_index / transmitted_index;
             let cos_incident = (-direction.dot(normal)).clamp(0.0, 1.0);
             let reflectance = fresnel_dielectric(cos_incident, eta_ratio);
             if settings.mode.reflection {
@@ -268,7 +399,8 @@ fn spawn_secondary_rays(
                     reflect(direction, normal),
                     Color::splat(reflectance),
                     RayKind::Reflection,
-                    parent.extinction,
+                    parent.media,
+                    0.0,
                 );
             }
             if settings.mode.refraction
@@ -276,17 +408,13 @@ fn spawn_secondary_rays(
             {
                 let refracted =
                     (direction * eta_ratio + normal * (eta_ratio * cos_incident - cos_refracted)).normalize();
-                let medium = if entering {
-                    material.absorption
-                } else {
-                    Color::ZERO
-                };
                 push(
                     pending,
                     refracted,
                     Color::splat(1.0 - reflectance),
                     RayKind::Refraction,
-                    medium,
+                    transmitted_media,
+                    0.0,
                 );
             }
         }
@@ -303,7 +431,8 @@ fn spawn_secondary_rays(
                 reflect(direction, normal),
                 Color::splat(material.reflectivity),
                 RayKind::Reflection,
-                parent.extinction + Color::splat(falloff),
+                parent.media,
+                falloff,
             );
         }
         None => {}

@@ -74,6 +74,10 @@ impl ImageTexture {
         if !(x.is_finite() && y.is_finite()) {
             return Color::ZERO;
         }
+        let (x, y) = (
+            bounded_texel_coordinate(x, self.width, wrap_u),
+            bounded_texel_coordinate(y, self.height, wrap_v),
+        );
         match filter {
             FilterMode::Nearest => self.texel(x.floor() as i64, y.floor() as i64, wrap_u, wrap_v),
             FilterMode::Bilinear => {
@@ -88,6 +92,28 @@ impl ImageTexture {
                 top * (1.0 - fy) + bottom * fy
             }
         }
+    }
+}
+
+/// Beyond this magnitude a texel coordinate has no fractional part left,
+/// and a cast to `i64` (plus one for the bilinear neighbour) could saturate
+/// or overflow.
+const LARGEST_DIRECT_TEXEL_COORDINATE: f64 = (1u64 << 52) as f64;
+
+/// A texel coordinate brought into a range where integer arithmetic on it
+/// cannot overflow, naming the same texel. Coordinates of ordinary size are
+/// returned unchanged, so reducing never moves a lookup by rounding; huge
+/// ones (a textured plane near the horizon) are wrapped or clamped in `f64`,
+/// which is exact for integers.
+fn bounded_texel_coordinate(coordinate: f64, size: u32, wrap: WrapMode) -> f64 {
+    if coordinate.abs() < LARGEST_DIRECT_TEXEL_COORDINATE {
+        return coordinate;
+    }
+    let n = f64::from(size);
+    match wrap {
+        WrapMode::Repeat => coordinate.rem_euclid(n),
+        WrapMode::Mirror => coordinate.rem_euclid(2.0 * n),
+        WrapMode::Clamp => coordinate.clamp(-1.0, n + 1.0),
     }
 }
 
@@ -169,6 +195,24 @@ impl Texture {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn huge_texture_coordinates_do_not_overflow() {
+        // Regression: `x.floor() as i64` saturated and `x0 + 1` overflowed
+        // (a panic with overflow checks on) for a plane seen at the horizon.
+        let image = tiny();
+        for uv in [
+            DVec2::new(1e300, -1e300),
+            DVec2::new(-1e19, 9.3e18),
+            DVec2::splat(f64::MAX),
+        ] {
+            for filter in [FilterMode::Bilinear, FilterMode::Nearest] {
+                for wrap in [WrapMode::Repeat, WrapMode::Clamp, WrapMode::Mirror] {
+                    assert!(image.sample(uv, filter, wrap, wrap).is_finite());
+                }
+            }
+        }
+    }
 
     /// 2x2 image: red, green / blue, white (linear values).
     fn tiny() -> ImageTexture {

@@ -4,6 +4,8 @@
 use glam::DVec3;
 
 use super::Validator;
+use crate::geometry::math::max_abs_component;
+use crate::geometry::ray::position_error_bound;
 use crate::geometry::shapes::Shape;
 use crate::scene::description::{ModeFlag, RenderDescription};
 use crate::shading::material::Material;
@@ -37,25 +39,40 @@ impl Validator<'_> {
         }
     }
 
-    /// Warns about each light inside a closed opaque object: it lights
-    /// nothing outside it.
+    /// Warns about each light inside a closed opaque object (it lights
+    /// nothing outside it) or on its surface within rounding (it lights the
+    /// outside only: shadow rays stop [`crate::geometry::ray::shadow_stop_short`] of a light, so a
+    /// surface through it does not block it).
     pub(super) fn lights_inside_solids(&mut self, world: &World) {
         if world.lights.is_empty() {
             return;
         }
         let caps = cap_counts(world);
         for (index, light) in world.lights.iter().enumerate() {
-            if let Some(primitive) = inside_opaque_solid(world, &caps, light.position) {
-                let element = world.element_of(primitive).path.clone();
-                self.warning(
-                    &format!("lights[{index}].position"),
-                    format!(
-                        "the light is inside the opaque closed object {element} and lights nothing outside it"
-                    ),
-                );
-            }
+            let Some((primitive, place)) = place_in_opaque_solid(world, &caps, light.position) else {
+                continue;
+            };
+            let element = world.element_of(primitive).path.clone();
+            let message = match place {
+                Place::Inside => format!(
+                    "the light is inside the opaque closed object {element} and lights nothing outside it"
+                ),
+                Place::OnSurface => format!(
+                    "the light lies on the surface of the opaque closed object {element} (within rounding); it lights only the outside"
+                ),
+            };
+            self.warning(&format!("lights[{index}].position"), message);
         }
     }
+}
+
+/// Where a point is relative to a closed solid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Place {
+    /// Inside by more than the error bound.
+    Inside,
+    /// Within the error bound of the surface, on either side.
+    OnSurface,
 }
 
 /// How many disc caps each element has: a hyperboloid is closed only with
@@ -70,24 +87,50 @@ fn cap_counts(world: &World) -> Vec<u8> {
     caps
 }
 
-/// The first closed, opaque primitive that contains `point`.
-fn inside_opaque_solid(world: &World, caps: &[u8], point: DVec3) -> Option<usize> {
-    world.primitives.iter().position(|primitive| {
-        let local = match &primitive.transform {
-            Some(t) => t.point_to_object(point),
-            None => point,
-        };
-        let opaque = !world.materials[primitive.material].is_dielectric();
-        opaque
-            && match primitive.shape {
-                Shape::Sphere(s) => (local - s.center).length() < s.radius,
-                Shape::HyperboloidSurface(h) => {
-                    caps[primitive.element] == 2
-                        && local.y > h.y_min
-                        && local.y < h.y_max
-                        && local.x.hypot(local.z) < h.radius_at(local.y)
-                }
-                _ => false,
+/// The first closed, opaque primitive that contains `point` or has it on
+/// its surface, and which of the two. "On the surface" uses the same error
+/// bound as the shadow rays' stop-short rule, in object space.
+fn place_in_opaque_solid(world: &World, caps: &[u8], point: DVec3) -> Option<(usize, Place)> {
+    world
+        .primitives
+        .iter()
+        .enumerate()
+        .find_map(|(index, primitive)| {
+            if world.materials[primitive.material].is_dielectric() {
+                return None;
             }
-    })
+            let local = match &primitive.transform {
+                Some(t) => t.point_to_object(point),
+                None => point,
+            };
+            let place = match primitive.shape {
+                Shape::Sphere(s) => {
+                    let bound = position_error_bound(max_abs_component(local) + s.radius);
+                    let depth = s.radius - (local - s.center).length();
+                    classify(depth, bound)
+                }
+                Shape::HyperboloidSurface(h) if caps[primitive.element] == 2 => {
+                    let radial = local.x.hypot(local.z);
+                    let bound = position_error_bound(max_abs_component(local) + h.radius_at(local.y));
+                    // Depth below the nearest boundary: either cap or the wall.
+                    let depth = (local.y - h.y_min)
+                        .min(h.y_max - local.y)
+                        .min(h.radius_at(local.y) - radial);
+                    classify(depth, bound)
+                }
+                _ => None,
+            }?;
+            Some((index, place))
+        })
+}
+
+/// Inside by more than `bound`, within `bound` of the surface, or outside.
+fn classify(depth: f64, bound: f64) -> Option<Place> {
+    if depth > bound {
+        Some(Place::Inside)
+    } else if depth >= -bound {
+        Some(Place::OnSurface)
+    } else {
+        None
+    }
 }

@@ -75,26 +75,26 @@ impl Validator<'_> {
         });
         let element = context.elements.len() - 1;
         let primitives = &mut *context.primitives;
-        let mut add = |shape: Shape, material: usize| {
-            primitives.push(Primitive::new(shape, transform, material, element))
+        let mut add = |shape: Shape, material: usize, closed: bool| {
+            primitives.push(Primitive::new(shape, transform, material, element, closed))
         };
         match object {
             ObjectDescription::Sphere(d) => {
                 let center = self.point(&join(path, "center"), d.center);
                 let radius = self.positive(&join(path, "radius"), d.radius, "radius");
-                add(Shape::Sphere(Sphere { center, radius }), material);
+                add(Shape::Sphere(Sphere { center, radius }), material, true);
             }
             ObjectDescription::Plane(d) => {
                 let point = self.point(&join(path, "point"), d.point);
                 let normal = self.direction(&join(path, "normal"), d.normal);
-                add(Shape::Plane(Plane { point, normal }), material);
+                add(Shape::Plane(Plane { point, normal }), material, false);
             }
             ObjectDescription::Rectangle(d) => {
                 let center = self.point(&join(path, "center"), d.center);
                 let edge_u = self.point(&join(path, "edge_u"), d.edge_u);
                 let edge_v = self.point(&join(path, "edge_v"), d.edge_v);
                 match Rectangle::new(center, edge_u, edge_v) {
-                    Some(rectangle) => add(Shape::Rectangle(rectangle), material),
+                    Some(rectangle) => add(Shape::Rectangle(rectangle), material, false),
                     None => self.error(
                         &join(path, "edge_u"),
                         "edge_u and edge_v must be non-zero and not parallel",
@@ -112,6 +112,7 @@ impl Validator<'_> {
                         radius,
                     }),
                     material,
+                    false,
                 );
             }
             ObjectDescription::Hyperboloid(d) => {
@@ -134,7 +135,7 @@ impl Validator<'_> {
                     y_min: d.y_min,
                     y_max: d.y_max,
                 };
-                add(Shape::HyperboloidSurface(surface), material);
+                add(Shape::HyperboloidSurface(surface), material, d.caps);
                 if d.caps {
                     let cap_material = match &d.cap_material {
                         Some(name) => self.material(
@@ -156,6 +157,7 @@ impl Validator<'_> {
                             transform,
                             cap_material,
                             element,
+                            true,
                         ));
                     }
                 }
