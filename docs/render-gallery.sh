@@ -51,5 +51,21 @@ for name in "${scenes[@]}"; do
     echo '```'
     echo
   } >> "$out"
+  if [ "$name" = aa_00 ]; then
+    # Before and after texture filtering: the same scene point-sampled.
+    before="docs/images/aa_00_nearest.png"
+    sed 's/Checker(/Checker(filter: Nearest, /' "$scene" > target/aa_00_nearest.ron
+    ./target/release/rtx render target/aa_00_nearest.ron -o "$before" --quiet
+    {
+      echo "Texture filtering, before and after: the same scene with the checker point-sampled"
+      echo "('filter: Nearest', the report's way, left) and filtered over each pixel's footprint"
+      echo "(the default, right), both at one sample per pixel."
+      echo
+      echo "| filter: Nearest | default (footprint-filtered) |"
+      echo "|---|---|"
+      echo "| ![aa_00 point-sampled](images/aa_00_nearest.png) | ![aa_00 filtered](images/aa_00.png) |"
+      echo
+    } >> "$out"
+  fi
   echo "$summary"
 done

@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use crate::geometry::ray::Ray;
+use crate::geometry::ray::{Ray, RayDifferential};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
@@ -44,6 +44,19 @@ impl Camera {
             + self.right * (ndc_x * self.half_height * aspect)
             + self.up * (ndc_y * self.half_height);
         Ray::new(self.eye, direction.normalize())
+    }
+
+    /// The ray through film position (`x`, `y`) and its differential: the
+    /// rays `spacing` pixels to the right and below, for texture filtering.
+    pub fn primary_ray_with_differential(&self, x: f64, y: f64, spacing: f64) -> (Ray, RayDifferential) {
+        let ray = self.primary_ray(x, y);
+        let differential = RayDifferential {
+            x_origin: self.eye,
+            x_direction: self.primary_ray(x + spacing, y).direction,
+            y_origin: self.eye,
+            y_direction: self.primary_ray(x, y + spacing).direction,
+        };
+        (ray, differential)
     }
 }
 

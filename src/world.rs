@@ -14,7 +14,7 @@ use crate::color::Color;
 use crate::geometry::ray::Ray;
 use crate::shading::light::Light;
 use crate::shading::material::Material;
-use crate::shading::texture::ImageTexture;
+use crate::shading::texture::{ImageTexture, UvFootprint};
 
 /// A 1-based line and column (in characters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -52,6 +52,9 @@ pub struct World {
     /// needs.
     pub images: Vec<ImageTexture>,
     pub accelerator: Accelerator,
+    /// Whether some used material filters a texture over the pixel's
+    /// footprint, so that rays must carry differentials.
+    pub needs_footprints: bool,
 }
 
 impl World {
@@ -67,15 +70,21 @@ impl World {
         self.accelerator.occluded(&self.primitives, ray)
     }
 
-    /// The texture colour at a hit, or white for an untextured material.
-    pub fn base_color(&self, hit: &SurfaceHit, material: &Material) -> Color {
+    /// The texture colour at a hit, filtered over `footprint` where the
+    /// texture's filter uses one, or white for an untextured material.
+    pub fn base_color(
+        &self,
+        hit: &SurfaceHit,
+        material: &Material,
+        footprint: Option<&UvFootprint>,
+    ) -> Color {
         match &material.texture {
             None => Color::ONE,
             Some(texture) => {
                 let uv = self.primitives[hit.primitive]
                     .shape
                     .texture_coordinates(hit.object_position);
-                texture.evaluate(uv, &self.images)
+                texture.evaluate(uv, footprint, &self.images)
             }
         }
     }

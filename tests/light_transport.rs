@@ -140,7 +140,7 @@ fn slab_shifts_a_refracted_view_by_the_closed_form_offset() {
         let rest = format!(
             r#"render: (mode: [Refraction], reflection_depth: 8, ambient: (1, 1, 1)),
             materials: {{"floor": (diffuse: (0, 0, 0), specular: (0, 0, 0), ambient: (1, 1, 1),
-                texture: Checker(colors: ((1, 1, 1), (0, 0, 0)), scale: 0.01, uv_offset: ({}, 50)))}},
+                texture: Checker(colors: ((1, 1, 1), (0, 0, 0)), scale: 0.01, uv_offset: ({}, 50), filter: Nearest))}},
             objects: [{}, Plane(point: (0, {}, 0), material: "floor")]"#,
             -edge,
             slab(t, "glass"),
@@ -177,7 +177,7 @@ fn glass_slab_inside_a_water_slab_bends_by_the_relative_index() {
         let rest = format!(
             r#"render: (mode: [Refraction], reflection_depth: 8, ambient: (1, 1, 1)),
             materials: {{"floor": (diffuse: (0, 0, 0), specular: (0, 0, 0), ambient: (1, 1, 1),
-                texture: Checker(colors: ((1, 1, 1), (0, 0, 0)), scale: 0.01, uv_offset: ({}, 50)))}},
+                texture: Checker(colors: ((1, 1, 1), (0, 0, 0)), scale: 0.01, uv_offset: ({}, 50), filter: Nearest))}},
             objects: [
                 Hyperboloid(waist_radius: 1000, slope: 0, y_min: -3, y_max: 0, material: "water"),
                 Hyperboloid(waist_radius: 500, slope: 0, y_min: -2, y_max: -1, material: "glass"),
@@ -214,6 +214,42 @@ fn slab_transmits_the_fresnel_series_of_internal_bounces() {
     assert_close(got, want, 2.0 * MIN_RAY_WEIGHT, "slab transmittance");
     // Without the internal bounces it would be (1 - R)^2, off by R^2 (1 - R)^2.
     assert!((got - (1.0 - r) * (1.0 - r)).abs() > 1e-3);
+}
+
+#[test]
+fn ball_lens_focuses_paraxial_rays_at_the_closed_form_distance() {
+    // A ray parallel to the axis of a glass ball (n = 1.6, R = 1) at a
+    // small height h crosses the axis at the paraxial focal distance
+    // n R / (2 (n - 1)) = 4/3 from the centre (spherical aberration moves it
+    // by O(h^2), far less than the 0.01 bracket here). A floor across the
+    // axis, white above it and black below, shows which side the ray lands
+    // on: white before the focus, black after it.
+    let focus = 1.6 * 1.0 / (2.0 * (1.6 - 1.0));
+    let height = 0.01;
+    let colour_with_screen_at = |z: f64| {
+        let rest = format!(
+            r#"render: (mode: [Refraction], reflection_depth: 8, ambient: (1, 1, 1)),
+            materials: {{"screen": (diffuse: (0, 0, 0), specular: (0, 0, 0), ambient: (1, 1, 1),
+                texture: Checker(colors: ((1, 1, 1), (0, 0, 0)), scale: 0.01, uv_offset: (50, 0), filter: Nearest))}},
+            objects: [Sphere(radius: 1, material: "glass"),
+                      Plane(point: (0, 0, {}), normal: (0, 0, 1), material: "screen")]"#,
+            -z
+        );
+        one_pixel(
+            DVec3::new(0.0, height, 100.0),
+            DVec3::new(0.0, height, 0.0),
+            &rest,
+        )
+        .x
+    };
+    assert!(
+        colour_with_screen_at(focus - 0.01) > 0.5,
+        "crossed the axis before the focus"
+    );
+    assert!(
+        colour_with_screen_at(focus + 0.01) < 1e-9,
+        "not crossed the axis after the focus"
+    );
 }
 
 #[test]

@@ -81,8 +81,8 @@ fn sphere_texture_is_continuous_across_the_wrap_seam() {
     for height in [-0.6, 0.0, 0.3, 0.9] {
         let ring = (1.0f64 - height * height).sqrt();
         let side = |angle: f64| DVec3::new(ring * angle.cos(), height, -ring * angle.sin());
-        let before = texture.evaluate(shape.texture_coordinates(side(-1e-7)), &scene.world.images);
-        let after = texture.evaluate(shape.texture_coordinates(side(1e-7)), &scene.world.images);
+        let before = texture.evaluate(shape.texture_coordinates(side(-1e-7)), None, &scene.world.images);
+        let after = texture.evaluate(shape.texture_coordinates(side(1e-7)), None, &scene.world.images);
         assert!(
             (before - after).abs().max_element() < 1e-4,
             "seam at y={height}: {before} vs {after}"
@@ -92,13 +92,14 @@ fn sphere_texture_is_continuous_across_the_wrap_seam() {
 
 #[test]
 fn textured_plane_shows_the_checker_colours_where_they_must_be() {
-    // Seen straight down, lit by ambient only: each pixel is its checker colour.
+    // Seen straight down, lit by ambient only, point-sampled: each pixel is
+    // its checker colour.
     let scene = load(
         r#"(
         camera: (eye: (0, 10, 0), look_at: (0, 0, 0), up: (0, 0, -1), fov: 60, width: 101, height: 101),
         render: (mode: [FullPhong], ambient: (1, 1, 1)),
         materials: {"board": (ambient: (1, 1, 1), diffuse: (0, 0, 0), specular: (0, 0, 0),
-                              texture: Checker(colors: ((1, 0, 0), (0, 0, 1)), scale: 1))},
+                              texture: Checker(colors: ((1, 0, 0), (0, 0, 1)), scale: 1, filter: Nearest))},
         objects: [Plane(material: "board")],
     )"#,
     );
@@ -142,7 +143,9 @@ fn shared_texture_is_decoded_once_and_unused_ones_not_at_all() {
     let loaded = load_scene_text(&text, "t.ron", &SceneOverrides::default()).expect("loads");
     assert_eq!(loaded.world.images.len(), 1);
     assert_eq!(loaded.world.images[0].width, 64);
-    assert_eq!(loaded.world.texture_memory_bytes(), 64 * 64 * 12);
+    // Level 0 plus the mip-map pyramid down to 1x1, 12 bytes a texel.
+    let texels: usize = [64, 32, 16, 8, 4, 2, 1].iter().map(|side| side * side).sum();
+    assert_eq!(loaded.world.texture_memory_bytes(), texels * 12);
 }
 
 fn texture_error(path: &str) -> String {
@@ -208,5 +211,48 @@ fn relative_texture_paths_start_from_the_scene_folder() {
     assert!(
         !loaded.settings.mode.shadow,
         "basic shadows are off in Texture.galaxy"
+    );
+}
+
+/// Mean absolute difference between horizontally adjacent 8-bit values in
+/// rows `rows` and columns `columns` of a render of `text`.
+fn horizontal_roughness(text: &str, rows: std::ops::Range<u32>, columns: std::ops::Range<u32>) -> f64 {
+    let (image, _) = common::render_with_threads(&load(text), 2);
+    let bytes = image.to_srgb8();
+    let at = |x: u32, y: u32| i32::from(bytes[((y * image.width + x) * 3) as usize]);
+    let mut sum = 0i64;
+    let mut count = 0i64;
+    for y in rows {
+        for x in columns.start..columns.end - 1 {
+            sum += i64::from((at(x + 1, y) - at(x, y)).abs());
+            count += 1;
+        }
+    }
+    sum as f64 / count as f64
+}
+
+#[test]
+fn filtered_checker_has_no_moire_at_the_horizon_and_stays_sharp_up_close() {
+    // aa_00 at one sample per pixel. Just below the horizon (rows 114-121,
+    // floor only on the left) the point-sampled checker flickers from pixel
+    // to pixel; the footprint-filtered one is nearly flat grey. Near the
+    // camera (the bottom rows) both show the same crisp squares.
+    let filtered = std::fs::read_to_string(common::scenes_dir().join("aa_00.ron")).expect("aa_00");
+    let nearest = filtered.replace("Checker(", "Checker(filter: Nearest, ");
+    let far_filtered = horizontal_roughness(&filtered, 114..122, 0..100);
+    let far_nearest = horizontal_roughness(&nearest, 114..122, 0..100);
+    assert!(
+        far_nearest > 15.0,
+        "point-sampled horizon should flicker: {far_nearest}"
+    );
+    assert!(
+        far_filtered < far_nearest / 50.0,
+        "filtered {far_filtered} vs point-sampled {far_nearest}"
+    );
+    let near_filtered = horizontal_roughness(&filtered, 290..320, 0..480);
+    let near_nearest = horizontal_roughness(&nearest, 290..320, 0..480);
+    assert!(
+        (near_filtered - near_nearest).abs() < 0.2 * near_nearest,
+        "close squares: filtered {near_filtered} vs point-sampled {near_nearest}"
     );
 }

@@ -44,6 +44,19 @@ impl Ray {
     }
 }
 
+/// Two rays beside a ray, offset by one pixel (or a fraction of one when
+/// supersampling) to the right and downwards on the film: where they meet a
+/// surface tells how large the pixel's footprint is there (Igehy 1999,
+/// pbrt's `RayDifferential`). They follow the main ray through reflection
+/// and refraction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayDifferential {
+    pub x_origin: DVec3,
+    pub x_direction: DVec3,
+    pub y_origin: DVec3,
+    pub y_direction: DVec3,
+}
+
 /// How many units in the last place of the largest coordinate a computed
 /// surface position may be off by. Intersection routines refine their hit
 /// points back onto the surface (reprojection or a Newton step), which leaves

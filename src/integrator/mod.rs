@@ -7,6 +7,7 @@
 //! `World::intersect`/`occluded` and materials through `shading`. Nothing
 //! here knows about files, pixels or threads.
 
+pub mod differentials;
 pub mod media;
 pub mod visibility;
 pub mod whitted;

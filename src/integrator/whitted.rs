@@ -22,12 +22,13 @@
 use glam::DVec3;
 
 use super::RayCounts;
+use super::differentials::{self, OffsetHits};
 use super::media::MediumStack;
 use super::visibility::{VisibilityEstimate, estimate_visibility};
 use crate::accel::SurfaceHit;
 use crate::color::Color;
 use crate::geometry::math::orthonormal_basis;
-use crate::geometry::ray::{Ray, SurfacePoint};
+use crate::geometry::ray::{Ray, RayDifferential, SurfacePoint};
 use crate::render::RenderSettings;
 use crate::sampling::{FIRST_SHADING_DIMENSION, SampleKey, concentric_disc, sobol_owen_2d};
 use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
@@ -59,6 +60,8 @@ struct PendingRay {
     extinction: Color,
     /// The dielectric solids enclosing the ray.
     media: MediumStack,
+    /// The ray's neighbours, when the world filters textures by footprint.
+    differential: Option<RayDifferential>,
 }
 
 /// Per-thread memory of the tracer, reused from ray to ray.
@@ -73,10 +76,14 @@ pub struct TraceScratch {
 
 /// The colour along a camera ray, with every ray it causes counted. `key`
 /// identifies the pixel sample; every random choice derives from it.
+/// `differential` (when the world filters textures by footprint) follows
+/// the ray through every bounce.
+#[allow(clippy::too_many_arguments)]
 pub fn trace_camera_ray(
     world: &World,
     settings: &RenderSettings,
     ray: Ray,
+    differential: Option<RayDifferential>,
     key: &SampleKey,
     scratch: &mut TraceScratch,
     counts: &mut RayCounts,
@@ -92,6 +99,7 @@ pub fn trace_camera_ray(
         kind: RayKind::Camera,
         extinction: Color::ZERO,
         media: MediumStack::default(),
+        differential,
     });
     let mut total = Color::ZERO;
     while let Some(current) = pending.pop() {
@@ -110,7 +118,11 @@ pub fn trace_camera_ray(
             current.weight * (-current.extinction * hit.distance).exp()
         };
         let material = world.material_of(&hit);
-        if let Some(continued) = past_false_interface(world, &hit, &current, weight) {
+        let offsets = current
+            .differential
+            .as_ref()
+            .and_then(|d| differentials::offset_hits(world, &hit, d));
+        if let Some(continued) = past_false_interface(world, &hit, &current, weight, offsets.as_ref()) {
             pending.push(continued);
             continue;
         }
@@ -128,11 +140,23 @@ pub fn trace_camera_ray(
             &mut sampler,
             counts,
         );
-        let factor = weight * world.base_color(&hit, material);
+        let footprint = offsets
+            .as_ref()
+            .map(|offsets| differentials::uv_footprint(world, &hit, offsets));
+        let factor = weight * world.base_color(&hit, material, footprint.as_ref());
         total += factor * local;
         scratch.shadow_variance += factor * factor * sampler.variance;
         if current.depth < settings.reflection_depth {
-            spawn_secondary_rays(world, settings, &hit, &current, weight, material, pending);
+            spawn_secondary_rays(
+                world,
+                settings,
+                &hit,
+                &current,
+                weight,
+                material,
+                offsets.as_ref(),
+                pending,
+            );
         }
     }
     total
@@ -278,6 +302,7 @@ fn past_false_interface(
     hit: &SurfaceHit,
     current: &PendingRay,
     weight: Color,
+    offsets: Option<&OffsetHits>,
 ) -> Option<PendingRay> {
     let primitive = &world.primitives[hit.primitive];
     let material = primitive.material;
@@ -294,9 +319,18 @@ fn past_false_interface(
             weight,
             extinction: medium_absorption(world, &media),
             media,
+            differential: passed_through(current.differential.as_ref(), offsets),
             ..*current
         }
     })
+}
+
+/// The differential of a ray that goes straight on past a surface.
+fn passed_through(
+    differential: Option<&RayDifferential>,
+    offsets: Option<&OffsetHits>,
+) -> Option<RayDifferential> {
+    Some(differentials::passed_through(differential?, offsets?))
 }
 
 /// Absorption per unit length inside the innermost medium (0 in air).
@@ -313,6 +347,15 @@ fn medium_index(world: &World, medium: Option<usize>) -> f64 {
         .unwrap_or(1.0)
 }
 
+/// How a secondary ray's differential follows from its parent's.
+#[derive(Clone, Copy, Debug)]
+enum Bend {
+    Reflected,
+    Refracted(f64),
+    Straight,
+}
+
+#[allow(clippy::too_many_arguments)]
 fn spawn_secondary_rays(
     world: &World,
     settings: &RenderSettings,
@@ -320,15 +363,18 @@ fn spawn_secondary_rays(
     parent: &PendingRay,
     weight: Color,
     material: &Material,
+    offsets: Option<&OffsetHits>,
     pending: &mut Vec<PendingRay>,
 ) {
     let direction = parent.ray.direction;
+    let facing_at_hit = facing_normal(hit.point.normal, direction);
     let push = |pending: &mut Vec<PendingRay>,
                 new_direction: DVec3,
                 share: Color,
                 kind,
                 media: MediumStack,
-                falloff: f64| {
+                falloff: f64,
+                bend: Bend| {
         let weight = weight * share;
         if weight.max_element() >= MIN_RAY_WEIGHT {
             pending.push(PendingRay {
@@ -338,6 +384,14 @@ fn spawn_secondary_rays(
                 kind,
                 extinction: medium_absorption(world, &media) + Color::splat(falloff),
                 media,
+                differential: match (parent.differential.as_ref(), offsets) {
+                    (Some(d), Some(o)) => match bend {
+                        Bend::Reflected => Some(differentials::reflected(d, o, facing_at_hit)),
+                        Bend::Refracted(eta) => differentials::refracted(d, o, facing_at_hit, eta),
+                        Bend::Straight => Some(differentials::passed_through(d, o)),
+                    },
+                    _ => None,
+                },
             });
         }
     };
@@ -362,11 +416,20 @@ fn spawn_secondary_rays(
                         RayKind::Reflection,
                         parent.media,
                         0.0,
+                        Bend::Reflected,
                     );
                 }
                 if settings.mode.refraction {
                     let share = Color::splat(1.0 - reflectance);
-                    push(pending, direction, share, RayKind::Refraction, parent.media, 0.0);
+                    push(
+                        pending,
+                        direction,
+                        share,
+                        RayKind::Refraction,
+                        parent.media,
+                        0.0,
+                        Bend::Straight,
+                    );
                 }
                 return;
             }
@@ -401,6 +464,7 @@ fn spawn_secondary_rays(
                     RayKind::Reflection,
                     parent.media,
                     0.0,
+                    Bend::Reflected,
                 );
             }
             if settings.mode.refraction
@@ -415,6 +479,7 @@ fn spawn_secondary_rays(
                     RayKind::Refraction,
                     transmitted_media,
                     0.0,
+                    Bend::Refracted(eta_ratio),
                 );
             }
         }
@@ -433,6 +498,7 @@ fn spawn_secondary_rays(
                 RayKind::Reflection,
                 parent.media,
                 falloff,
+                Bend::Reflected,
             );
         }
         None => {}

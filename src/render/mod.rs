@@ -176,6 +176,9 @@ pub fn render_pixel(
     stats: &mut RowStats,
 ) -> Color {
     let count = settings.sampling.samples_per_pixel.max(1);
+    // Each of n samples covers about 1/sqrt(n) of the pixel's width (pbrt's
+    // scaling, with the same floor of 1/8).
+    let differential_spacing = (1.0 / f64::from(count).sqrt()).max(0.125);
     let mut mean = Color::ZERO;
     let mut squared_deviations = Color::ZERO;
     for sample in 0..count {
@@ -186,10 +189,25 @@ pub fn render_pixel(
             sample,
         };
         let offset = pixel_sample(settings.sampling.sampler, &key, count);
-        let ray = settings
-            .camera
-            .primary_ray(f64::from(x) + offset.x, f64::from(y) + offset.y);
-        let mut color = trace_camera_ray(world, settings, ray, &key, scratch, &mut stats.counts);
+        let (film_x, film_y) = (f64::from(x) + offset.x, f64::from(y) + offset.y);
+        let (ray, differential) = if world.needs_footprints {
+            let (ray, differential) =
+                settings
+                    .camera
+                    .primary_ray_with_differential(film_x, film_y, differential_spacing);
+            (ray, Some(differential))
+        } else {
+            (settings.camera.primary_ray(film_x, film_y), None)
+        };
+        let mut color = trace_camera_ray(
+            world,
+            settings,
+            ray,
+            differential,
+            &key,
+            scratch,
+            &mut stats.counts,
+        );
         if !color.is_finite() {
             stats.counts.non_finite_samples += 1;
             color = Color::ZERO;

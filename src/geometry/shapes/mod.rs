@@ -86,6 +86,22 @@ impl Shape {
     }
 }
 
+impl Shape {
+    /// Whether the normal is the same everywhere on the shape.
+    pub fn is_flat(&self) -> bool {
+        matches!(self, Shape::Plane(_) | Shape::Rectangle(_) | Shape::Disc(_))
+    }
+
+    /// Whether `u` of [`Shape::texture_coordinates`] is an angle that wraps
+    /// from 1 back to 0 (so differences of `u` are taken modulo 1).
+    pub fn texture_u_is_periodic(&self) -> bool {
+        matches!(
+            self,
+            Shape::Sphere(_) | Shape::Disc(_) | Shape::HyperboloidSurface(_)
+        )
+    }
+}
+
 /// The intersection of a ray with the plane through `point` with unit
 /// `normal`: the parameter, or `None` when the ray is parallel to it.
 #[inline]

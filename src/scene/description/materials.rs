@@ -57,6 +57,10 @@ pub struct ImageTextureDescription {
 pub struct CheckerTextureDescription {
     #[serde(default = "checker_colors")]
     pub colors: (Triple, Triple),
+    /// `Nearest` turns the footprint filter off; any other filter
+    /// box-filters the squares over the pixel's footprint.
+    #[serde(default)]
+    pub filter: FilterName,
     #[serde(default = "one")]
     pub scale: f64,
     #[serde(default = "unit_pair")]
@@ -84,9 +88,11 @@ fn checker_colors() -> (Triple, Triple) {
 /// Texture filtering, by the name the file writes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
 pub enum FilterName {
-    #[default]
-    Bilinear,
     Nearest,
+    Bilinear,
+    Trilinear,
+    #[default]
+    Anisotropic,
 }
 
 /// What (u, v) outside [0, 1) does, by the name the file writes.

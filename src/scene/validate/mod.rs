@@ -213,10 +213,15 @@ impl Validator<'_> {
             );
         }
 
+        let materials = materials.into_built();
+        let needs_footprints = materials
+            .iter()
+            .any(|m| m.texture.as_ref().is_some_and(|t| t.pattern.uses_footprint()));
         let world = World {
             background,
             ambient,
-            materials: materials.into_built(),
+            materials,
+            needs_footprints,
             lights,
             primitives,
             elements,

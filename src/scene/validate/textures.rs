@@ -10,8 +10,10 @@ use crate::shading::texture::{FilterMode, Pattern, Texture, WrapMode};
 /// The runtime filter for the one the file names.
 fn filter_mode(name: FilterName) -> FilterMode {
     match name {
-        FilterName::Bilinear => FilterMode::Bilinear,
         FilterName::Nearest => FilterMode::Nearest,
+        FilterName::Bilinear => FilterMode::Bilinear,
+        FilterName::Trilinear => FilterMode::Trilinear,
+        FilterName::Anisotropic => FilterMode::Anisotropic,
     }
 }
 
@@ -63,7 +65,11 @@ impl Validator<'_> {
                 ];
                 let scale = self.positive(&join(path, "scale"), checker.scale, "checker scale");
                 Some(Texture {
-                    pattern: Pattern::Checker { colors, scale },
+                    pattern: Pattern::Checker {
+                        colors,
+                        scale,
+                        filter: filter_mode(checker.filter),
+                    },
                     ..self.uv_transform(path, checker.uv_scale, checker.uv_offset, checker.uv_rotation)
                 })
             }

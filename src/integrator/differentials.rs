@@ -1,0 +1,154 @@
+//! Ray differentials through the tracer: where a pixel's neighbours meet a
+//! surface, the texture footprint that gives, and the differentials of the
+//! reflected and refracted rays.
+//!
+//! The offset rays meet the hit's tangent plane (pbrt's approach), so the
+//! footprint is that of a flat surface there. Their own normals come from
+//! intersecting them with the primitive that was hit; where they miss it (at
+//! a silhouette) the hit's normal stands in. Reflecting and refracting each
+//! offset ray about its own normal makes the footprint grow behind curved
+//! mirrors and lenses as it should.
+//!
+//! Only scenes with a footprint-filtered texture pay for any of this
+//! ([`crate::world::World::needs_footprints`]).
+
+use glam::DVec3;
+
+use crate::accel::SurfaceHit;
+use crate::geometry::ray::{Ray, RayDifferential};
+use crate::shading::fresnel::{reflect, refracted_cosine};
+use crate::shading::texture::UvFootprint;
+use crate::world::World;
+
+/// Where an offset ray meets the tangent plane of a hit, and the surface
+/// normal there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OffsetHit {
+    pub position: DVec3,
+    /// Unit geometric normal, on the same side as the hit's normal.
+    pub normal: DVec3,
+}
+
+/// The two offset hits of a differential.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OffsetHits {
+    pub x: OffsetHit,
+    pub y: OffsetHit,
+}
+
+/// Where the offset rays of `differential` meet the surface at `hit`, or
+/// `None` when one runs parallel to the tangent plane.
+pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferential) -> Option<OffsetHits> {
+    let one = |origin: DVec3, direction: DVec3| -> Option<OffsetHit> {
+        let normal = hit.point.normal;
+        let denominator = normal.dot(direction);
+        if denominator == 0.0 {
+            return None;
+        }
+        let t = normal.dot(hit.point.position - origin) / denominator;
+        let position = origin + direction * t;
+        if !position.is_finite() {
+            return None;
+        }
+        let primitive = &world.primitives[hit.primitive];
+        let own_normal = if primitive.shape.is_flat() {
+            normal
+        } else {
+            let ray = Ray::new(origin, direction);
+            primitive
+                .nearest_hit_distance(&ray)
+                .map(|t| primitive.surface_point(&ray, t).0.normal)
+                .map_or(normal, |n| if n.dot(normal) < 0.0 { -n } else { n })
+        };
+        Some(OffsetHit {
+            position,
+            normal: own_normal,
+        })
+    };
+    Some(OffsetHits {
+        x: one(differential.x_origin, differential.x_direction)?,
+        y: one(differential.y_origin, differential.y_direction)?,
+    })
+}
+
+/// The change of the hit primitive's texture coordinates towards the two
+/// offset hits.
+pub fn uv_footprint(world: &World, hit: &SurfaceHit, offsets: &OffsetHits) -> UvFootprint {
+    let primitive = &world.primitives[hit.primitive];
+    let to_object = |p: DVec3| match &primitive.transform {
+        Some(transform) => transform.point_to_object(p),
+        None => p,
+    };
+    let uv = primitive.shape.texture_coordinates(hit.object_position);
+    let periodic = primitive.shape.texture_u_is_periodic();
+    let difference = |p: DVec3| {
+        let mut d = primitive.shape.texture_coordinates(to_object(p)) - uv;
+        if periodic {
+            d.x -= d.x.round();
+        }
+        d
+    };
+    UvFootprint {
+        along_x: difference(offsets.x.position),
+        along_y: difference(offsets.y.position),
+    }
+}
+
+/// The normal of `offset` on the side `facing` (the main ray's facing
+/// normal) is on.
+fn facing(offset: &OffsetHit, facing: DVec3) -> DVec3 {
+    if offset.normal.dot(facing) < 0.0 {
+        -offset.normal
+    } else {
+        offset.normal
+    }
+}
+
+/// The differential of the mirror-reflected ray.
+pub fn reflected(incoming: &RayDifferential, offsets: &OffsetHits, facing_normal: DVec3) -> RayDifferential {
+    RayDifferential {
+        x_origin: offsets.x.position,
+        x_direction: reflect(incoming.x_direction, facing(&offsets.x, facing_normal)),
+        y_origin: offsets.y.position,
+        y_direction: reflect(incoming.y_direction, facing(&offsets.y, facing_normal)),
+    }
+}
+
+/// The differential of the refracted ray for the index ratio `eta_ratio`,
+/// or `None` when an offset ray is totally reflected.
+pub fn refracted(
+    incoming: &RayDifferential,
+    offsets: &OffsetHits,
+    facing_normal: DVec3,
+    eta_ratio: f64,
+) -> Option<RayDifferential> {
+    let bend = |direction: DVec3, offset: &OffsetHit| {
+        // Near a silhouette an offset ray meets the surface where it faces
+        // away from that ray; the hit's own normal stands in there.
+        let own = facing(offset, facing_normal);
+        let normal = if -direction.dot(own) > 0.0 {
+            own
+        } else {
+            facing_normal
+        };
+        let cos_incident = (-direction.dot(normal)).clamp(0.0, 1.0);
+        let cos_refracted = refracted_cosine(cos_incident, eta_ratio)?;
+        Some((direction * eta_ratio + normal * (eta_ratio * cos_incident - cos_refracted)).normalize())
+    };
+    Some(RayDifferential {
+        x_origin: offsets.x.position,
+        x_direction: bend(incoming.x_direction, &offsets.x)?,
+        y_origin: offsets.y.position,
+        y_direction: bend(incoming.y_direction, &offsets.y)?,
+    })
+}
+
+/// The differential of a ray that passes straight on (a false interface or
+/// a thin sheet).
+pub fn passed_through(incoming: &RayDifferential, offsets: &OffsetHits) -> RayDifferential {
+    RayDifferential {
+        x_origin: offsets.x.position,
+        y_origin: offsets.y.position,
+        ..*incoming
+    }
+}
