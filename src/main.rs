@@ -11,6 +11,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use rtx::accel::AcceleratorChoice;
 use rtx::analysis::convergence::{ConvergenceOptions, run_convergence};
 use rtx::analysis::diff::{DiffReport, DiffTolerance, diff_images, read_image};
 use rtx::output::{OutputError, OutputFormat, write_image_atomically};
@@ -87,6 +88,10 @@ struct RenderArgs {
     /// Render only X,Y,WIDTH,HEIGHT of the image (same pixels as the full render).
     #[arg(long, value_name = "X,Y,W,H", value_parser = parse_crop)]
     crop: Option<PixelRect>,
+    /// Ray-query accelerator: auto (a BVH above a handful of primitives),
+    /// bvh or linear. The image is the same with each.
+    #[arg(long, value_parser = parse_accelerator, default_value = "auto")]
+    accel: AcceleratorChoice,
     /// Print nothing but errors and warnings.
     #[arg(short, long)]
     quiet: bool,
@@ -158,6 +163,17 @@ fn parse_limit(text: &str) -> Result<f64, String> {
         Ok(value) if value.is_finite() && value >= 0.0 => Ok(value),
         Ok(value) => Err(format!("must be a finite number >= 0, got {value}")),
         Err(_) => Err(format!("expected a number, got {text:?}")),
+    }
+}
+
+fn parse_accelerator(name: &str) -> Result<AcceleratorChoice, String> {
+    match name.to_ascii_lowercase().as_str() {
+        "auto" => Ok(AcceleratorChoice::Auto),
+        "bvh" => Ok(AcceleratorChoice::Bvh),
+        "linear" => Ok(AcceleratorChoice::Linear),
+        _ => Err(format!(
+            "unknown accelerator {name:?}; accelerators are auto, bvh, linear"
+        )),
     }
 }
 
@@ -309,6 +325,7 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         sampler: args.sampler,
         early_exit: args.no_early_exit.then_some(false),
         seed: args.seed,
+        accelerator: args.accel,
     };
     let loaded = load_scene_file(&args.scene, &overrides)?;
     print_warnings(&loaded);

@@ -9,9 +9,10 @@
 
 use std::fmt;
 
-use crate::accel::{Accelerator, Primitive, SurfaceHit};
+use crate::accel::{Accelerator, AcceleratorChoice, AcceleratorSummary, Primitive, SurfaceHit};
 use crate::color::Color;
 use crate::geometry::ray::Ray;
+use crate::geometry::transform::Transform;
 use crate::shading::light::Light;
 use crate::shading::material::Material;
 use crate::shading::texture::{ImageTexture, UvFootprint};
@@ -47,27 +48,55 @@ pub struct World {
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
     pub primitives: Vec<Primitive>,
+    /// Object-to-world transforms, one per object that has one.
+    pub transforms: Vec<Transform>,
     pub elements: Vec<SceneElement>,
     /// Decoded image textures, each file once, only those a used material
     /// needs.
     pub images: Vec<ImageTexture>,
     pub accelerator: Accelerator,
+    /// What building the accelerator did.
+    pub accelerator_summary: AcceleratorSummary,
     /// Whether some used material filters a texture over the pixel's
     /// footprint, so that rays must carry differentials.
     pub needs_footprints: bool,
 }
 
 impl World {
+    /// Builds the accelerator `choice` asks for (replacing any).
+    pub fn build_accelerator(&mut self, choice: AcceleratorChoice) {
+        let (accelerator, summary) = Accelerator::build(choice, &self.primitives, &self.transforms);
+        self.accelerator = accelerator;
+        self.accelerator_summary = summary;
+    }
+
     /// The nearest hit along `ray` within `(0, ray.t_max)`.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
-        self.accelerator.intersect(&self.primitives, ray)
+        let (t, part, index) = self
+            .accelerator
+            .intersect(&self.primitives, &self.transforms, ray)?;
+        Some(self.primitives[index as usize].hit(index as usize, ray, t, part, &self.transforms))
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.accelerator.occluded(&self.primitives, ray)
+        self.occluded_with_hint(ray, &mut None)
+    }
+
+    /// [`World::occluded`], testing the primitive `hint` names first and
+    /// setting it to the blocker found: consecutive shadow rays of one soft
+    /// shadow are usually blocked by the same primitive.
+    #[inline]
+    pub fn occluded_with_hint(&self, ray: &Ray, hint: &mut Option<u32>) -> bool {
+        self.accelerator
+            .occluded(&self.primitives, &self.transforms, ray, hint)
+    }
+
+    /// The object-to-world transform of a primitive, if it has one.
+    pub fn transform_of(&self, primitive: usize) -> Option<&Transform> {
+        self.primitives[primitive].transform(&self.transforms)
     }
 
     /// The texture colour at a hit, filtered over `footprint` where the
@@ -83,6 +112,7 @@ impl World {
             Some(texture) => {
                 let uv = self.primitives[hit.primitive]
                     .shape
+                    .part(hit.part)
                     .texture_coordinates(hit.object_position);
                 texture.evaluate(uv, footprint, &self.images)
             }
@@ -94,8 +124,13 @@ impl World {
         self.images.iter().map(ImageTexture::memory_bytes).sum()
     }
 
+    /// The index of the material at a hit (caps may differ from surfaces).
+    pub fn material_index(&self, hit: &SurfaceHit) -> usize {
+        self.primitives[hit.primitive].material_of_part(hit.part)
+    }
+
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {
-        &self.materials[self.primitives[hit.primitive].material]
+        &self.materials[self.material_index(hit)]
     }
 
     /// Whether any material the scene uses is a dielectric.
@@ -105,6 +140,6 @@ impl World {
 
     /// The element a primitive came from.
     pub fn element_of(&self, primitive: usize) -> &SceneElement {
-        &self.elements[self.primitives[primitive].element]
+        &self.elements[self.primitives[primitive].element as usize]
     }
 }

@@ -19,6 +19,7 @@ fn uv_at(scene: &rtx::scene::LoadedScene, origin: [f64; 3], direction: [f64; 3])
     let hit = scene.world.intersect(&ray).expect("hit");
     scene.world.primitives[hit.primitive]
         .shape
+        .part(hit.part)
         .texture_coordinates(hit.object_position)
 }
 
@@ -77,7 +78,7 @@ fn sphere_texture_is_continuous_across_the_wrap_seam() {
     );
     let scene = load(&text);
     let texture = scene.world.materials[0].texture.as_ref().expect("textured");
-    let shape = scene.world.primitives[0].shape;
+    let shape = scene.world.primitives[0].shape.part(0);
     for height in [-0.6, 0.0, 0.3, 0.9] {
         let ring = (1.0f64 - height * height).sqrt();
         let side = |angle: f64| DVec3::new(ring * angle.cos(), height, -ring * angle.sin());

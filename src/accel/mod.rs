@@ -1,40 +1,123 @@
 //! Ray queries against the world's primitives: `intersect` (the nearest
 //! hit) and `occluded` (any hit, for shadow rays).
 //!
-//! This is where acceleration structures live. Today there is one, the
-//! [`linear`] scan; a new one is a module here plus a variant of
-//! [`Accelerator`], and must return exactly the hits the linear scan returns.
-//! The folder depends on `geometry` only: it never sees materials or lights.
+//! Two accelerators answer them: the [`linear`] scan and the [`bvh`].
+//! Both return exactly the same hits, so the choice changes speed, never an
+//! image. [`AcceleratorChoice::Auto`] (the default) takes the BVH for
+//! scenes of more than [`LINEAR_SCAN_LIMIT`] bounded primitives, where it
+//! starts to pay (`docs/performance.md`). A new accelerator is a module here
+//! plus a variant of [`Accelerator`], and must return exactly the hits the
+//! linear scan returns. The folder depends on `geometry` only: it never sees
+//! materials or lights.
 
+pub mod bvh;
 pub mod linear;
 pub mod primitive;
 
-pub use primitive::{Primitive, SurfaceHit};
+pub use primitive::{Primitive, PrimitiveShape, SurfaceHit};
+
+use std::time::Instant;
 
 use crate::geometry::ray::Ray;
+use crate::geometry::transform::Transform;
+use bvh::Bvh;
+
+/// Scenes with at most this many bounded primitives use the linear scan
+/// under [`AcceleratorChoice::Auto`].
+pub const LINEAR_SCAN_LIMIT: usize = 8;
+
+/// Which accelerator a world should use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AcceleratorChoice {
+    /// The BVH above [`LINEAR_SCAN_LIMIT`] bounded primitives.
+    #[default]
+    Auto,
+    Linear,
+    Bvh,
+}
 
 /// How the world answers ray queries.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub enum Accelerator {
     /// Test every primitive.
     #[default]
     Linear,
+    Bvh(Bvh),
+}
+
+/// What building the accelerator did, for the summary line.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AcceleratorSummary {
+    /// `"linear"` or `"bvh"`.
+    pub name: &'static str,
+    pub nodes: usize,
+    pub memory_bytes: usize,
+    pub build_seconds: f64,
 }
 
 impl Accelerator {
-    /// The nearest hit along `ray` within `(0, ray.t_max)`.
+    /// Builds the accelerator `choice` asks for over `primitives`.
+    pub fn build(
+        choice: AcceleratorChoice,
+        primitives: &[Primitive],
+        transforms: &[Transform],
+    ) -> (Accelerator, AcceleratorSummary) {
+        let bounded = primitives
+            .iter()
+            .filter(|p| p.shape.bounding_box().is_some())
+            .count();
+        let use_bvh = match choice {
+            AcceleratorChoice::Auto => bounded > LINEAR_SCAN_LIMIT,
+            AcceleratorChoice::Linear => false,
+            AcceleratorChoice::Bvh => true,
+        };
+        if !use_bvh {
+            return (
+                Accelerator::Linear,
+                AcceleratorSummary {
+                    name: "linear",
+                    ..AcceleratorSummary::default()
+                },
+            );
+        }
+        let started = Instant::now();
+        let bvh = Bvh::build(primitives, transforms);
+        let summary = AcceleratorSummary {
+            name: "bvh",
+            nodes: bvh.node_count(),
+            memory_bytes: bvh.memory_bytes(),
+            build_seconds: started.elapsed().as_secs_f64(),
+        };
+        (Accelerator::Bvh(bvh), summary)
+    }
+
+    /// The nearest `(t, part, primitive)` along `ray` within `(0, ray.t_max)`.
     #[inline]
-    pub fn intersect(&self, primitives: &[Primitive], ray: &Ray) -> Option<SurfaceHit> {
+    pub fn intersect(
+        &self,
+        primitives: &[Primitive],
+        transforms: &[Transform],
+        ray: &Ray,
+    ) -> Option<(f64, u8, u32)> {
         match self {
-            Accelerator::Linear => linear::intersect(primitives, ray),
+            Accelerator::Linear => linear::intersect(primitives, transforms, ray),
+            Accelerator::Bvh(bvh) => bvh.intersect(primitives, transforms, ray),
         }
     }
 
-    /// Whether anything lies along `ray` within `(0, ray.t_max)`.
+    /// Whether anything lies along `ray` within `(0, ray.t_max)`; `hint`
+    /// carries the last blocker between the rays of one soft shadow.
     #[inline]
-    pub fn occluded(&self, primitives: &[Primitive], ray: &Ray) -> bool {
+    pub fn occluded(
+        &self,
+        primitives: &[Primitive],
+        transforms: &[Transform],
+        ray: &Ray,
+        hint: &mut Option<u32>,
+    ) -> bool {
         match self {
-            Accelerator::Linear => linear::occluded(primitives, ray),
+            Accelerator::Linear => linear::occluded(primitives, transforms, ray),
+            Accelerator::Bvh(bvh) => bvh.occluded(primitives, transforms, ray, hint),
         }
     }
 }

@@ -1,28 +1,127 @@
-//! A primitive: one shape with its placement, material and source element.
+//! A primitive: one object's shape (or compound of shapes) with its
+//! placement, materials and source element.
+//!
+//! A compound object is one primitive: the report's capped hyperboloid is
+//! its surface and two cap discs under one transform, so a ray pays one
+//! bound test and one transform into object space for all three. A hit
+//! names the part it struck ([`SurfaceHit::part`]), which picks the
+//! material and the texture mapping.
+//!
+//! Transforms live once per object in the world's transform table; a
+//! primitive holds an index into it.
 
 use glam::DVec3;
 
 use crate::geometry::bounds::BoundingSphere;
 use crate::geometry::ray::{Ray, SurfacePoint};
-use crate::geometry::shapes::Shape;
+use crate::geometry::shapes::{Disc, HyperboloidSurface, Shape};
 use crate::geometry::transform::Transform;
 
-/// One shape with its placement and material.
+/// The shape of a primitive, in its object space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PrimitiveShape {
+    /// One shape (part 0).
+    Single(Shape),
+    /// The report's compound hyperboloid: the surface (part 0) closed by a
+    /// bottom cap at `y_min` (part 1) and a top cap at `y_max` (part 2).
+    CappedHyperboloid(HyperboloidSurface),
+}
+
+/// Part numbers of a capped hyperboloid.
+pub const SURFACE_PART: u8 = 0;
+pub const BOTTOM_CAP_PART: u8 = 1;
+pub const TOP_CAP_PART: u8 = 2;
+
+impl PrimitiveShape {
+    /// The shape of one part.
+    #[inline]
+    pub fn part(&self, part: u8) -> Shape {
+        match self {
+            PrimitiveShape::Single(shape) => *shape,
+            PrimitiveShape::CappedHyperboloid(surface) => match part {
+                SURFACE_PART => Shape::HyperboloidSurface(*surface),
+                BOTTOM_CAP_PART => Shape::Disc(Disc {
+                    center: DVec3::new(0.0, surface.y_min, 0.0),
+                    normal: -DVec3::Y,
+                    radius: surface.radius_at(surface.y_min),
+                }),
+                _ => Shape::Disc(Disc {
+                    center: DVec3::new(0.0, surface.y_max, 0.0),
+                    normal: DVec3::Y,
+                    radius: surface.radius_at(surface.y_max),
+                }),
+            },
+        }
+    }
+
+    fn part_count(&self) -> u8 {
+        match self {
+            PrimitiveShape::Single(_) => 1,
+            PrimitiveShape::CappedHyperboloid(_) => 3,
+        }
+    }
+
+    /// The nearest part hit in `(0, ray.t_max)`, parts tried in order and a
+    /// later part kept only when strictly nearer.
+    #[inline]
+    fn nearest_hit(&self, ray: &Ray) -> Option<(f64, u8)> {
+        match self {
+            PrimitiveShape::Single(shape) => shape.nearest_hit_distance(ray).map(|t| (t, SURFACE_PART)),
+            PrimitiveShape::CappedHyperboloid(_) => {
+                let mut limited = *ray;
+                let mut best = None;
+                for part in 0..self.part_count() {
+                    if let Some(t) = self.part(part).nearest_hit_distance(&limited) {
+                        limited.t_max = t;
+                        best = Some((t, part));
+                    }
+                }
+                best
+            }
+        }
+    }
+
+    /// A sphere (centre, radius) enclosing the whole shape in object space;
+    /// `None` for the unbounded plane.
+    pub fn bounding_sphere(&self) -> Option<(DVec3, f64)> {
+        match self {
+            PrimitiveShape::Single(shape) => shape.bounding_sphere(),
+            PrimitiveShape::CappedHyperboloid(surface) => {
+                Shape::HyperboloidSurface(*surface).bounding_sphere()
+            }
+        }
+    }
+
+    /// An axis-aligned box `(min, max)` around the shape in object space;
+    /// `None` for the unbounded plane.
+    pub fn bounding_box(&self) -> Option<(DVec3, DVec3)> {
+        match self {
+            PrimitiveShape::Single(shape) => shape.bounding_box(),
+            PrimitiveShape::CappedHyperboloid(surface) => Shape::HyperboloidSurface(*surface).bounding_box(),
+        }
+    }
+}
+
+/// One object's shape with its placement and materials.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Primitive {
-    pub shape: Shape,
-    /// `None` when the shape is already in world space.
-    pub transform: Option<Transform>,
-    /// Index into the world's materials.
-    pub material: usize,
+    pub shape: PrimitiveShape,
+    /// Index into the world's transforms; `None` when the shape is already
+    /// in world space.
+    pub transform: Option<u32>,
+    /// Material of part 0 (and of every part of a single shape).
+    pub material: u32,
+    /// Material of a capped hyperboloid's caps.
+    pub cap_material: u32,
     /// Index into the world's elements (where in the file it came from).
-    pub element: usize,
-    /// Whether the primitive is part of a closed surface (a sphere, a
-    /// capped hyperboloid), so that its normal separates an inside from an
-    /// outside. Refraction into an open surface has no inside to enter.
+    pub element: u32,
+    /// Whether the shape is closed (a sphere, a capped hyperboloid), so that
+    /// its normal separates an inside from an outside. Refraction into an
+    /// open surface has no inside to enter.
     pub encloses_volume: bool,
     /// For transformed bounded shapes: a world-space sphere around the
-    /// shape, tested first so most rays skip the transform.
+    /// shape, tested first by the linear scan so most rays skip the
+    /// transform.
     bound: Option<BoundingSphere>,
 }
 
@@ -35,18 +134,22 @@ pub struct SurfaceHit {
     pub object_position: DVec3,
     /// Index of the primitive hit.
     pub primitive: usize,
+    /// Which part of a compound primitive was hit (0 for a single shape).
+    pub part: u8,
 }
 
 impl Primitive {
     /// A primitive, with the bounding sphere it earns when transformed.
     pub fn new(
-        shape: Shape,
-        transform: Option<Transform>,
-        material: usize,
-        element: usize,
+        shape: PrimitiveShape,
+        transform: Option<u32>,
+        transforms: &[Transform],
+        materials: (u32, u32),
+        element: u32,
         encloses_volume: bool,
     ) -> Primitive {
-        let bound = transform.as_ref().and_then(|t| {
+        let bound = transform.and_then(|index| {
+            let t = &transforms[index as usize];
             let (center, radius) = shape.bounding_sphere()?;
             Some(BoundingSphere::with_margin(
                 t.point_to_world(center),
@@ -56,38 +159,74 @@ impl Primitive {
         Primitive {
             shape,
             transform,
-            material,
+            material: materials.0,
+            cap_material: materials.1,
             element,
             encloses_volume,
             bound,
         }
     }
 
-    /// The smallest `t` in `(0, ray.t_max)` where the world-space ray meets
-    /// the primitive.
+    /// The material of a part.
     #[inline]
-    pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
-        if let Some(bound) = &self.bound
+    pub fn material_of_part(&self, part: u8) -> usize {
+        if part == SURFACE_PART {
+            self.material as usize
+        } else {
+            self.cap_material as usize
+        }
+    }
+
+    /// The transform from object to world space, if any.
+    #[inline]
+    pub fn transform<'t>(&self, transforms: &'t [Transform]) -> Option<&'t Transform> {
+        self.transform.map(|index| &transforms[index as usize])
+    }
+
+    /// The nearest `(t, part)` in `(0, ray.t_max)` where the world-space
+    /// ray meets the primitive, testing the bounding sphere first when
+    /// `use_bound` (the linear scan; a BVH has its own boxes).
+    #[inline]
+    pub fn nearest_hit(&self, ray: &Ray, transforms: &[Transform], use_bound: bool) -> Option<(f64, u8)> {
+        if use_bound
+            && let Some(bound) = &self.bound
             && !bound.may_hit(ray)
         {
             return None;
         }
-        match &self.transform {
-            None => self.shape.nearest_hit_distance(ray),
-            Some(transform) => self.shape.nearest_hit_distance(&transform.ray_to_object(ray)),
+        match self.transform(transforms) {
+            None => self.shape.nearest_hit(ray),
+            Some(transform) => self.shape.nearest_hit(&transform.ray_to_object(ray)),
         }
     }
 
-    /// The world-space surface point and the object-space position at a `t`
-    /// returned by [`Primitive::nearest_hit_distance`].
-    pub fn surface_point(&self, ray: &Ray, t: f64) -> (SurfacePoint, DVec3) {
-        match &self.transform {
+    /// Where the world-space ray meets one part of the primitive (no bound
+    /// test): the parameter in `(0, ray.t_max)`.
+    pub fn part_hit(&self, ray: &Ray, part: u8, transforms: &[Transform]) -> Option<f64> {
+        let shape = self.shape.part(part);
+        match self.transform(transforms) {
+            None => shape.nearest_hit_distance(ray),
+            Some(transform) => shape.nearest_hit_distance(&transform.ray_to_object(ray)),
+        }
+    }
+
+    /// The world-space surface point and the object-space position at a
+    /// `(t, part)` returned by [`Primitive::nearest_hit`].
+    pub fn surface_point(
+        &self,
+        ray: &Ray,
+        t: f64,
+        part: u8,
+        transforms: &[Transform],
+    ) -> (SurfacePoint, DVec3) {
+        let shape = self.shape.part(part);
+        match self.transform(transforms) {
             None => {
-                let point = self.shape.surface_point(ray, t);
+                let point = shape.surface_point(ray, t);
                 (point, point.position)
             }
             Some(transform) => {
-                let local = self.shape.surface_point(&transform.ray_to_object(ray), t);
+                let local = shape.surface_point(&transform.ray_to_object(ray), t);
                 let position = transform.point_to_world(local.position);
                 let world = SurfacePoint {
                     position,
@@ -95,6 +234,42 @@ impl Primitive {
                     error_bound: transform.error_bound_to_world(local.error_bound, position),
                 };
                 (world, local.position)
+            }
+        }
+    }
+
+    /// The full hit at `(t, part)`.
+    pub fn hit(&self, index: usize, ray: &Ray, t: f64, part: u8, transforms: &[Transform]) -> SurfaceHit {
+        let (point, object_position) = self.surface_point(ray, t, part, transforms);
+        SurfaceHit {
+            distance: t,
+            point,
+            object_position,
+            primitive: index,
+            part,
+        }
+    }
+
+    /// A world-space axis-aligned box around the primitive, or `None` when
+    /// it is unbounded.
+    pub fn world_bounds(&self, transforms: &[Transform]) -> Option<(DVec3, DVec3)> {
+        let (min, max) = self.shape.bounding_box()?;
+        match self.transform(transforms) {
+            None => Some((min, max)),
+            Some(transform) => {
+                let mut world_min = DVec3::splat(f64::INFINITY);
+                let mut world_max = DVec3::splat(f64::NEG_INFINITY);
+                for corner in 0..8 {
+                    let p = DVec3::new(
+                        if corner & 1 == 0 { min.x } else { max.x },
+                        if corner & 2 == 0 { min.y } else { max.y },
+                        if corner & 4 == 0 { min.z } else { max.z },
+                    );
+                    let w = transform.point_to_world(p);
+                    world_min = world_min.min(w);
+                    world_max = world_max.max(w);
+                }
+                Some((world_min, world_max))
             }
         }
     }

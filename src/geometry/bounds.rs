@@ -49,3 +49,125 @@ impl BoundingSphere {
         !(outside && entry > ray.t_max)
     }
 }
+
+/// An axis-aligned box in `f32`, enclosing an `f64` box with a margin.
+///
+/// Boxes are stored in `f32` to halve the memory a BVH node takes. The
+/// conversion pads the box by [`BOUND_MARGIN`] of its size and position and
+/// then rounds each face outward, so the `f32` box strictly contains every
+/// point of the shape, its hit points' rounding included. Tests in `f64`
+/// against it can then only let more rays through, never fewer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PaddedBox {
+    pub min: [f32; 3],
+    pub max: [f32; 3],
+}
+
+/// Largest coordinate magnitude a [`PaddedBox`] represents; boxes beyond it
+/// are treated as unbounded.
+pub const LARGEST_BOXED_COORDINATE: f64 = 1e30;
+
+impl PaddedBox {
+    /// The padded `f32` box around `(min, max)`, or `None` when the box is
+    /// not finite or too large for `f32`.
+    pub fn around(min: DVec3, max: DVec3) -> Option<PaddedBox> {
+        let magnitude = min.abs().max(max.abs()).max_element();
+        if !(min.is_finite() && max.is_finite()) || magnitude > LARGEST_BOXED_COORDINATE {
+            return None;
+        }
+        let pad = BOUND_MARGIN * ((max - min).max_element() + magnitude);
+        let (lower, upper) = (min - DVec3::splat(pad), max + DVec3::splat(pad));
+        let down = |v: f64| {
+            let f = v as f32;
+            if f64::from(f) > v { f.next_down() } else { f }
+        };
+        let up = |v: f64| {
+            let f = v as f32;
+            if f64::from(f) < v { f.next_up() } else { f }
+        };
+        Some(PaddedBox {
+            min: [down(lower.x), down(lower.y), down(lower.z)],
+            max: [up(upper.x), up(upper.y), up(upper.z)],
+        })
+    }
+
+    /// The smallest box holding both.
+    pub fn union(&self, other: &PaddedBox) -> PaddedBox {
+        PaddedBox {
+            min: [
+                self.min[0].min(other.min[0]),
+                self.min[1].min(other.min[1]),
+                self.min[2].min(other.min[2]),
+            ],
+            max: [
+                self.max[0].max(other.max[0]),
+                self.max[1].max(other.max[1]),
+                self.max[2].max(other.max[2]),
+            ],
+        }
+    }
+
+    /// Half the surface area (the SAH's cost weight), in `f64`.
+    pub fn half_area(&self) -> f64 {
+        let d = [0, 1, 2].map(|i| f64::from(self.max[i]) - f64::from(self.min[i]));
+        d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
+    }
+
+    /// The box's centre.
+    pub fn center(&self) -> DVec3 {
+        DVec3::new(
+            0.5 * (f64::from(self.min[0]) + f64::from(self.max[0])),
+            0.5 * (f64::from(self.min[1]) + f64::from(self.max[1])),
+            0.5 * (f64::from(self.min[2]) + f64::from(self.max[2])),
+        )
+    }
+
+    /// The ray parameter where the ray enters the box, if it meets it within
+    /// `[0, limit]`. `inverse_direction` is `1 / ray.direction`.
+    #[inline]
+    pub fn entry(&self, origin: DVec3, inverse_direction: DVec3, limit: f64) -> Option<f64> {
+        let mut near = 0.0f64;
+        let mut far = limit;
+        for axis in 0..3 {
+            let t0 = (f64::from(self.min[axis]) - origin[axis]) * inverse_direction[axis];
+            let t1 = (f64::from(self.max[axis]) - origin[axis]) * inverse_direction[axis];
+            // `min`/`max` skip a NaN (0 * inf for a ray lying in a face's
+            // plane); such a ray cannot reach the strictly padded inside.
+            near = near.max(t0.min(t1));
+            far = far.min(t0.max(t1));
+        }
+        (near <= far).then_some(near)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn padded_box_contains_its_f64_box_at_every_scale() {
+        for scale in [1e-9, 1e-3, 1.0, 1e3, 1e6, 1e12] {
+            let (min, max) = (
+                DVec3::new(0.1, -0.3, 0.7) * scale,
+                DVec3::new(0.2, -0.1, 0.7) * scale,
+            );
+            let b = PaddedBox::around(min, max).expect("finite");
+            for axis in 0..3 {
+                assert!(f64::from(b.min[axis]) < min[axis], "{scale} axis {axis}");
+                assert!(f64::from(b.max[axis]) > max[axis], "{scale} axis {axis}");
+            }
+        }
+        assert!(PaddedBox::around(DVec3::ZERO, DVec3::splat(f64::INFINITY)).is_none());
+        assert!(PaddedBox::around(DVec3::ZERO, DVec3::splat(1e300)).is_none());
+    }
+
+    #[test]
+    fn flat_box_is_entered_by_a_ray_through_it() {
+        // A disc's box is flat in y; a ray straight down must still enter.
+        let b = PaddedBox::around(DVec3::new(-1.0, 0.0, -1.0), DVec3::new(1.0, 0.0, 1.0)).expect("finite");
+        let origin = DVec3::new(0.5, 3.0, 0.5);
+        let direction = DVec3::new(0.0, -1.0, 0.0);
+        assert!(b.entry(origin, direction.recip(), f64::INFINITY).is_some());
+        assert!(b.entry(origin, direction.recip(), 2.0).is_none());
+    }
+}

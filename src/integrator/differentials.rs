@@ -4,7 +4,7 @@
 //!
 //! The offset rays meet the hit's tangent plane (pbrt's approach), so the
 //! footprint is that of a flat surface there. Their own normals come from
-//! intersecting them with the primitive that was hit; where they miss it (at
+//! intersecting them with the part of the primitive that was hit; where they miss it (at
 //! a silhouette) the hit's normal stands in. Reflecting and refracting each
 //! offset ray about its own normal makes the footprint grow behind curved
 //! mirrors and lenses as it should.
@@ -51,13 +51,18 @@ pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferenti
             return None;
         }
         let primitive = &world.primitives[hit.primitive];
-        let own_normal = if primitive.shape.is_flat() {
+        let own_normal = if primitive.shape.part(hit.part).is_flat() {
             normal
         } else {
             let ray = Ray::new(origin, direction);
             primitive
-                .nearest_hit_distance(&ray)
-                .map(|t| primitive.surface_point(&ray, t).0.normal)
+                .part_hit(&ray, hit.part, &world.transforms)
+                .map(|t| {
+                    primitive
+                        .surface_point(&ray, t, hit.part, &world.transforms)
+                        .0
+                        .normal
+                })
                 .map_or(normal, |n| if n.dot(normal) < 0.0 { -n } else { n })
         };
         Some(OffsetHit {
@@ -74,15 +79,16 @@ pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferenti
 /// The change of the hit primitive's texture coordinates towards the two
 /// offset hits.
 pub fn uv_footprint(world: &World, hit: &SurfaceHit, offsets: &OffsetHits) -> UvFootprint {
-    let primitive = &world.primitives[hit.primitive];
-    let to_object = |p: DVec3| match &primitive.transform {
+    let shape = world.primitives[hit.primitive].shape.part(hit.part);
+    let transform = world.transform_of(hit.primitive);
+    let to_object = |p: DVec3| match transform {
         Some(transform) => transform.point_to_object(p),
         None => p,
     };
-    let uv = primitive.shape.texture_coordinates(hit.object_position);
-    let periodic = primitive.shape.texture_u_is_periodic();
+    let uv = shape.texture_coordinates(hit.object_position);
+    let periodic = shape.texture_u_is_periodic();
     let difference = |p: DVec3| {
-        let mut d = primitive.shape.texture_coordinates(to_object(p)) - uv;
+        let mut d = shape.texture_coordinates(to_object(p)) - uv;
         if periodic {
             d.x -= d.x.round();
         }

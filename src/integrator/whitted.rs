@@ -305,7 +305,7 @@ fn past_false_interface(
     offsets: Option<&OffsetHits>,
 ) -> Option<PendingRay> {
     let primitive = &world.primitives[hit.primitive];
-    let material = primitive.material;
+    let material = world.material_index(hit);
     let leaving = current.ray.direction.dot(hit.point.normal) >= 0.0;
     let false_interface = primitive.encloses_volume
         && world.materials[material].is_dielectric()
@@ -433,7 +433,7 @@ fn spawn_secondary_rays(
                 }
                 return;
             }
-            let this = primitive.material;
+            let this = world.material_index(hit);
             // Indices on the incident and the transmitted side, and the
             // media the transmitted ray is in.
             let (incident_index, transmitted_index, transmitted_media) = if entering {

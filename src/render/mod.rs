@@ -144,6 +144,7 @@ pub fn render(
             count: world.images.len(),
             bytes: world.texture_memory_bytes(),
         },
+        accelerator: world.accelerator_summary,
     };
     Ok((
         Framebuffer {

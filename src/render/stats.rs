@@ -4,6 +4,7 @@
 
 use std::fmt;
 
+use crate::accel::AcceleratorSummary;
 use crate::integrator::RayCounts;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,6 +20,8 @@ pub struct RenderStats {
     pub noise: NoiseEstimate,
     /// Decoded textures the world holds: how many, and their bytes.
     pub textures: TextureMemory,
+    /// The accelerator the world's ray queries use, built at load.
+    pub accelerator: AcceleratorSummary,
 }
 
 /// Decoded texture memory of a world.
@@ -95,6 +98,15 @@ impl fmt::Display for RenderStats {
                 "; 1 spp, noise (RMS standard error, from shadow-ray variance) {noise:.5}"
             )?,
             NoiseEstimate::Deterministic => f.write_str("; 1 spp, noise 0 (nothing sampled at random)")?,
+        }
+        if self.accelerator.name == "bvh" {
+            write!(
+                f,
+                "; bvh: {} nodes, {:.1} KiB, built in {:.3} s",
+                self.accelerator.nodes,
+                self.accelerator.memory_bytes as f64 / 1024.0,
+                self.accelerator.build_seconds
+            )?;
         }
         // Always shown, so a guard that fires cannot go unnoticed.
         write!(

@@ -79,7 +79,11 @@ pub fn load_scene_text(
     let has_errors = diagnostics.iter().any(|d| d.severity == Severity::Error);
     match scene.settings {
         Some(settings) if !has_errors => Ok(LoadedScene {
-            world: scene.world,
+            world: {
+                let mut world = scene.world;
+                world.build_accelerator(overrides.accelerator);
+                world
+            },
             settings,
             warnings: diagnostics,
             source_hash: crate::provenance::fnv1a_64(text.as_bytes()),

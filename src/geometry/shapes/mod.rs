@@ -73,6 +73,34 @@ impl Shape {
         }
     }
 
+    /// An axis-aligned box `(min, max)` around the shape in object space;
+    /// `None` for the unbounded plane.
+    pub fn bounding_box(&self) -> Option<(glam::DVec3, glam::DVec3)> {
+        use glam::DVec3;
+        match self {
+            Shape::Sphere(s) => Some((
+                s.center - DVec3::splat(s.radius),
+                s.center + DVec3::splat(s.radius),
+            )),
+            Shape::Plane(_) => None,
+            Shape::Rectangle(s) => Some((s.center - s.half_extent(), s.center + s.half_extent())),
+            Shape::Disc(s) => {
+                // Extent of a circle of radius r with unit normal n along
+                // axis i: r sqrt(1 - n_i^2).
+                let n2 = s.normal * s.normal;
+                let half = (DVec3::ONE - n2).max(DVec3::ZERO).map(f64::sqrt) * s.radius;
+                Some((s.center - half, s.center + half))
+            }
+            Shape::HyperboloidSurface(s) => {
+                let widest = s.radius_at(s.y_min).max(s.radius_at(s.y_max));
+                Some((
+                    DVec3::new(-widest, s.y_min, -widest),
+                    DVec3::new(widest, s.y_max, widest),
+                ))
+            }
+        }
+    }
+
     /// Texture coordinates of an object-space point on the shape; see
     /// `docs/scene-format.md` for each shape's mapping.
     pub fn texture_coordinates(&self, point: glam::DVec3) -> glam::DVec2 {

@@ -16,9 +16,16 @@ pub struct Rectangle {
     dual_v: DVec3,
     /// Half the longer diagonal: the radius of a sphere around it.
     half_diagonal: f64,
+    /// Half the size of its axis-aligned bounding box.
+    half_extent: DVec3,
 }
 
 impl Rectangle {
+    /// Half the size of the rectangle's axis-aligned bounding box.
+    pub fn half_extent(&self) -> DVec3 {
+        self.half_extent
+    }
+
     /// `None` when the edges are zero or parallel.
     pub fn new(center: DVec3, edge_u: DVec3, edge_v: DVec3) -> Option<Self> {
         let cross = edge_u.cross(edge_v);
@@ -35,6 +42,7 @@ impl Rectangle {
             dual_u: perpendicular_to_v / edge_u.dot(perpendicular_to_v),
             dual_v: perpendicular_to_u / edge_v.dot(perpendicular_to_u),
             half_diagonal: 0.5 * (edge_u + edge_v).length().max((edge_u - edge_v).length()),
+            half_extent: 0.5 * (edge_u.abs() + edge_v.abs()),
         })
     }
 

@@ -4,6 +4,7 @@
 use glam::DVec3;
 
 use super::Validator;
+use crate::accel::PrimitiveShape;
 use crate::geometry::math::max_abs_component;
 use crate::geometry::ray::position_error_bound;
 use crate::geometry::shapes::Shape;
@@ -47,9 +48,8 @@ impl Validator<'_> {
         if world.lights.is_empty() {
             return;
         }
-        let caps = cap_counts(world);
         for (index, light) in world.lights.iter().enumerate() {
-            let Some((primitive, place)) = place_in_opaque_solid(world, &caps, light.position) else {
+            let Some((primitive, place)) = place_in_opaque_solid(world, light.position) else {
                 continue;
             };
             let element = world.element_of(primitive).path.clone();
@@ -75,41 +75,30 @@ enum Place {
     OnSurface,
 }
 
-/// How many disc caps each element has: a hyperboloid is closed only with
-/// both. Counted once, so the inside test is linear in the primitives.
-fn cap_counts(world: &World) -> Vec<u8> {
-    let mut caps = vec![0u8; world.elements.len()];
-    for primitive in &world.primitives {
-        if matches!(primitive.shape, Shape::Disc(_)) {
-            caps[primitive.element] = caps[primitive.element].saturating_add(1);
-        }
-    }
-    caps
-}
-
-/// The first closed, opaque primitive that contains `point` or has it on
-/// its surface, and which of the two. "On the surface" uses the same error
-/// bound as the shadow rays' stop-short rule, in object space.
-fn place_in_opaque_solid(world: &World, caps: &[u8], point: DVec3) -> Option<(usize, Place)> {
+/// The first closed, opaque primitive (a sphere, a capped hyperboloid)
+/// that contains `point` or has it on its surface, and which of the two.
+/// "On the surface" uses the same error bound as the shadow rays'
+/// stop-short rule, in object space.
+fn place_in_opaque_solid(world: &World, point: DVec3) -> Option<(usize, Place)> {
     world
         .primitives
         .iter()
         .enumerate()
         .find_map(|(index, primitive)| {
-            if world.materials[primitive.material].is_dielectric() {
+            if world.materials[primitive.material as usize].is_dielectric() {
                 return None;
             }
-            let local = match &primitive.transform {
+            let local = match world.transform_of(index) {
                 Some(t) => t.point_to_object(point),
                 None => point,
             };
             let place = match primitive.shape {
-                Shape::Sphere(s) => {
+                PrimitiveShape::Single(Shape::Sphere(s)) => {
                     let bound = position_error_bound(max_abs_component(local) + s.radius);
                     let depth = s.radius - (local - s.center).length();
                     classify(depth, bound)
                 }
-                Shape::HyperboloidSurface(h) if caps[primitive.element] == 2 => {
+                PrimitiveShape::CappedHyperboloid(h) => {
                     let radial = local.x.hypot(local.z);
                     let bound = position_error_bound(max_abs_component(local) + h.radius_at(local.y));
                     // Depth below the nearest boundary: either cap or the wall.

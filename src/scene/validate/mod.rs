@@ -31,7 +31,7 @@ use super::assets::AssetRequests;
 use super::description::{SceneDescription, Triple};
 use super::diagnostics::{Diagnostic, Severity};
 use super::source_map::SourceMap;
-use crate::accel::Accelerator;
+use crate::accel::{Accelerator, AcceleratorChoice, AcceleratorSummary};
 use crate::color::Color;
 use crate::render::RenderSettings;
 use crate::sampling::SamplerKind;
@@ -60,6 +60,8 @@ pub struct SceneOverrides {
     pub sampler: Option<SamplerKind>,
     pub early_exit: Option<bool>,
     pub seed: Option<u64>,
+    /// Which ray-query accelerator to build (default: by scene size).
+    pub accelerator: AcceleratorChoice,
 }
 
 /// A scene that passed validation, before its assets are read.
@@ -187,6 +189,7 @@ impl Validator<'_> {
         self.presets(description);
 
         let mut primitives = Vec::new();
+        let mut transforms = Vec::new();
         let mut elements = Vec::new();
         for (index, object) in description.objects.iter().enumerate() {
             let path = format!("objects[{index}]");
@@ -194,6 +197,7 @@ impl Validator<'_> {
                 materials: &mut materials,
                 assets: &mut assets,
                 primitives: &mut primitives,
+                transforms: &mut transforms,
                 elements: &mut elements,
             };
             self.object(object, &path, None, None, &mut context);
@@ -224,9 +228,11 @@ impl Validator<'_> {
             needs_footprints,
             lights,
             primitives,
+            transforms,
             elements,
             images: Vec::new(),
             accelerator: Accelerator::default(),
+            accelerator_summary: AcceleratorSummary::default(),
         };
         self.unused_flags(&description.render, &world);
         self.lights_inside_solids(&world);
@@ -248,6 +254,7 @@ impl Validator<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::accel::PrimitiveShape;
     use crate::geometry::shapes::Shape;
     use crate::scene::{LoadedScene, SceneError, load_scene_text};
     use crate::shading::material::DEFAULT_MATERIAL_NAME;
@@ -268,9 +275,17 @@ mod tests {
     #[test]
     fn hyperboloid_is_a_compound_of_surface_and_two_caps() {
         let loaded = load("(objects: [Hyperboloid(cap_material: \"mirror\")])").expect("loads");
-        let shapes: Vec<_> = loaded.world.primitives.iter().map(|p| p.shape).collect();
-        assert!(matches!(shapes[0], Shape::HyperboloidSurface(_)));
-        assert!(matches!(shapes[1], Shape::Disc(_)) && matches!(shapes[2], Shape::Disc(_)));
+        // One primitive (one transform, one bound) with three parts: the
+        // surface and two caps, the caps with their own material.
+        assert_eq!(loaded.world.primitives.len(), 1);
+        let primitive = &loaded.world.primitives[0];
+        assert!(matches!(primitive.shape, PrimitiveShape::CappedHyperboloid(_)));
+        assert!(matches!(primitive.shape.part(0), Shape::HyperboloidSurface(_)));
+        assert!(
+            matches!(primitive.shape.part(1), Shape::Disc(_))
+                && matches!(primitive.shape.part(2), Shape::Disc(_))
+        );
+        assert_ne!(primitive.material_of_part(0), primitive.material_of_part(1));
         assert_eq!(loaded.world.materials.len(), 2);
     }
 
@@ -301,7 +316,7 @@ mod tests {
             "(objects: [Group(transform: (translate: (10, 0, 0)), objects: [Sphere(transform: (translate: (0, 1, 0)))])])",
         )
         .expect("loads");
-        let transform = loaded.world.primitives[0].transform.expect("has transform");
+        let transform = loaded.world.transform_of(0).expect("has transform");
         assert_eq!(transform.point_to_world(DVec3::ZERO), DVec3::new(10.0, 1.0, 0.0));
         assert_eq!(loaded.world.elements[0].path, "objects[0].objects[0]");
     }

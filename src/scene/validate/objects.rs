@@ -2,11 +2,9 @@
 //! into primitives that share the composed transform. A hyperboloid is the
 //! report's compound: the surface plus, with `caps`, two discs.
 
-use glam::DVec3;
-
 use super::materials::MaterialTable;
 use super::{Validator, join};
-use crate::accel::Primitive;
+use crate::accel::{Primitive, PrimitiveShape};
 use crate::geometry::shapes::{Disc, HyperboloidSurface, Plane, Rectangle, Shape, Sphere};
 use crate::geometry::transform::Transform;
 use crate::scene::assets::AssetRequests;
@@ -19,6 +17,7 @@ pub(super) struct ObjectContext<'a, 'd> {
     pub materials: &'a mut MaterialTable<'d>,
     pub assets: &'a mut AssetRequests,
     pub primitives: &'a mut Vec<Primitive>,
+    pub transforms: &'a mut Vec<Transform>,
     pub elements: &'a mut Vec<SceneElement>,
 }
 
@@ -73,47 +72,56 @@ impl Validator<'_> {
             path: path.to_string(),
             location: self.source_map.locate(path),
         });
-        let element = context.elements.len() - 1;
-        let primitives = &mut *context.primitives;
-        let mut add = |shape: Shape, material: usize, closed: bool| {
-            primitives.push(Primitive::new(shape, transform, material, element, closed))
-        };
-        match object {
+        let element = context.elements.len() as u32 - 1;
+        // (shape, closed, cap material) of a valid object.
+        let built: Option<(PrimitiveShape, bool, usize)> = match object {
             ObjectDescription::Sphere(d) => {
                 let center = self.point(&join(path, "center"), d.center);
                 let radius = self.positive(&join(path, "radius"), d.radius, "radius");
-                add(Shape::Sphere(Sphere { center, radius }), material, true);
+                Some((
+                    PrimitiveShape::Single(Shape::Sphere(Sphere { center, radius })),
+                    true,
+                    material,
+                ))
             }
             ObjectDescription::Plane(d) => {
                 let point = self.point(&join(path, "point"), d.point);
                 let normal = self.direction(&join(path, "normal"), d.normal);
-                add(Shape::Plane(Plane { point, normal }), material, false);
+                Some((
+                    PrimitiveShape::Single(Shape::Plane(Plane { point, normal })),
+                    false,
+                    material,
+                ))
             }
             ObjectDescription::Rectangle(d) => {
                 let center = self.point(&join(path, "center"), d.center);
                 let edge_u = self.point(&join(path, "edge_u"), d.edge_u);
                 let edge_v = self.point(&join(path, "edge_v"), d.edge_v);
                 match Rectangle::new(center, edge_u, edge_v) {
-                    Some(rectangle) => add(Shape::Rectangle(rectangle), material, false),
-                    None => self.error(
-                        &join(path, "edge_u"),
-                        "edge_u and edge_v must be non-zero and not parallel",
-                    ),
+                    Some(rectangle) => Some((
+                        PrimitiveShape::Single(Shape::Rectangle(rectangle)),
+                        false,
+                        material,
+                    )),
+                    None => {
+                        self.error(
+                            &join(path, "edge_u"),
+                            "edge_u and edge_v must be non-zero and not parallel",
+                        );
+                        None
+                    }
                 }
             }
             ObjectDescription::Disc(d) => {
                 let center = self.point(&join(path, "center"), d.center);
                 let normal = self.direction(&join(path, "normal"), d.normal);
                 let radius = self.positive(&join(path, "radius"), d.radius, "radius");
-                add(
-                    Shape::Disc(Disc {
-                        center,
-                        normal,
-                        radius,
-                    }),
-                    material,
-                    false,
-                );
+                let disc = Disc {
+                    center,
+                    normal,
+                    radius,
+                };
+                Some((PrimitiveShape::Single(Shape::Disc(disc)), false, material))
             }
             ObjectDescription::Hyperboloid(d) => {
                 let waist_radius = self.positive(&join(path, "waist_radius"), d.waist_radius, "waist_radius");
@@ -135,7 +143,6 @@ impl Validator<'_> {
                     y_min: d.y_min,
                     y_max: d.y_max,
                 };
-                add(Shape::HyperboloidSurface(surface), material, d.caps);
                 if d.caps {
                     let cap_material = match &d.cap_material {
                         Some(name) => self.material(
@@ -146,23 +153,27 @@ impl Validator<'_> {
                         ),
                         None => material,
                     };
-                    for (y, normal) in [(d.y_min, -DVec3::Y), (d.y_max, DVec3::Y)] {
-                        let cap = Disc {
-                            center: DVec3::new(0.0, y, 0.0),
-                            normal,
-                            radius: surface.radius_at(y),
-                        };
-                        context.primitives.push(Primitive::new(
-                            Shape::Disc(cap),
-                            transform,
-                            cap_material,
-                            element,
-                            true,
-                        ));
-                    }
+                    Some((PrimitiveShape::CappedHyperboloid(surface), true, cap_material))
+                } else {
+                    let shape = PrimitiveShape::Single(Shape::HyperboloidSurface(surface));
+                    Some((shape, false, material))
                 }
             }
             ObjectDescription::Group(_) => unreachable!("groups return above"),
+        };
+        if let Some((shape, closed, cap_material)) = built {
+            let transform_index = transform.map(|t| {
+                context.transforms.push(t);
+                context.transforms.len() as u32 - 1
+            });
+            context.primitives.push(Primitive::new(
+                shape,
+                transform_index,
+                context.transforms,
+                (material as u32, cap_material as u32),
+                element,
+                closed,
+            ));
         }
     }
 }

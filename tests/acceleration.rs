@@ -1,0 +1,217 @@
+//! The BVH must answer every ray query exactly as the linear scan does:
+//! the same nearest hit (primitive, part, distance, point) and the same
+//! any-hit verdict, so that images are bit-identical with either.
+
+mod common;
+
+use glam::DVec3;
+use proptest::prelude::*;
+use rtx::accel::AcceleratorChoice;
+use rtx::geometry::ray::Ray;
+use rtx::render::{RenderOptions, render};
+use rtx::scene::{LoadedScene, SceneOverrides, load_scene_file, load_scene_text};
+
+fn with_accelerator(text: &str, accelerator: AcceleratorChoice) -> LoadedScene {
+    let overrides = SceneOverrides {
+        accelerator,
+        ..SceneOverrides::default()
+    };
+    load_scene_text(text, "random.ron", &overrides).unwrap_or_else(|error| panic!("{error}\n{text}"))
+}
+
+#[test]
+fn bvh_and_linear_scan_render_every_gallery_scene_identically() {
+    let list = std::fs::read_to_string(common::scenes_dir().join("gallery.txt")).expect("gallery list");
+    let names: Vec<&str> = list
+        .lines()
+        .map(|line| line.split('#').next().unwrap_or("").trim())
+        .filter_map(|line| line.split_whitespace().next())
+        .collect();
+    assert!(names.len() > 10);
+    for name in names {
+        let render_with = |accelerator| {
+            let overrides = SceneOverrides {
+                width: Some(64),
+                height: Some(48),
+                samples_per_pixel: Some(1),
+                accelerator,
+                ..SceneOverrides::default()
+            };
+            let path = common::scenes_dir().join(format!("{name}.ron"));
+            let loaded = load_scene_file(&path, &overrides).expect("gallery scene loads");
+            let options = RenderOptions {
+                threads: Some(2),
+                ..RenderOptions::default()
+            };
+            let (image, stats) = render(&loaded.world, &loaded.settings, &options, &|| {}).expect("render");
+            (image, stats.accelerator.name)
+        };
+        let (linear, linear_name) = render_with(AcceleratorChoice::Linear);
+        let (bvh, bvh_name) = render_with(AcceleratorChoice::Bvh);
+        assert_eq!((linear_name, bvh_name), ("linear", "bvh"));
+        assert!(linear.pixels == bvh.pixels, "{name}: the BVH changed the image");
+    }
+}
+
+/// A small deterministic generator for the random scenes (SplitMix64).
+struct Generator(u64);
+
+impl Generator {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [low, high).
+    fn range(&mut self, low: f64, high: f64) -> f64 {
+        low + (high - low) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    fn point(&mut self, extent: f64) -> DVec3 {
+        DVec3::new(
+            self.range(-extent, extent),
+            self.range(-extent, extent),
+            self.range(-extent, extent),
+        )
+    }
+
+    fn direction(&mut self) -> DVec3 {
+        loop {
+            let d = self.point(1.0);
+            if d.length_squared() > 1e-6 && d.length_squared() <= 1.0 {
+                return d.normalize();
+            }
+        }
+    }
+}
+
+fn triple(v: DVec3) -> String {
+    format!("({:?}, {:?}, {:?})", v.x, v.y, v.z)
+}
+
+/// A random scene of `count` objects: spheres, flat discs and rectangles
+/// (axis-aligned ones have flat boxes), capped and open hyperboloids, some
+/// transformed, sometimes with a plane; and the centres of the flat shapes,
+/// for rays along their planes.
+fn random_scene(generator: &mut Generator, count: usize, scale: f64) -> (String, Vec<(DVec3, DVec3)>) {
+    let mut objects = Vec::new();
+    let mut flat = Vec::new();
+    if generator.next().is_multiple_of(3) {
+        objects.push(format!(
+            "Plane(point: {}, normal: (0, 1, 0))",
+            triple(DVec3::new(0.0, -4.0 * scale, 0.0))
+        ));
+    }
+    for _ in 0..count {
+        let center = generator.point(4.0 * scale);
+        let size = generator.range(0.05, 1.0) * scale;
+        let transform = if generator.next().is_multiple_of(3) {
+            format!(
+                ", transform: (scale: {:?}, rotate: {}, translate: {})",
+                generator.range(0.5, 2.0),
+                triple(generator.point(180.0)),
+                triple(generator.point(scale))
+            )
+        } else {
+            String::new()
+        };
+        let object = match generator.next() % 5 {
+            0 | 1 => format!("Sphere(center: {}, radius: {size:?}{transform})", triple(center)),
+            2 => {
+                // Axis-aligned normal: a box flat in one axis.
+                let normal = [DVec3::X, DVec3::Y, DVec3::Z][(generator.next() % 3) as usize];
+                flat.push((center, normal));
+                format!(
+                    "Disc(center: {}, normal: {}, radius: {size:?}{transform})",
+                    triple(center),
+                    triple(normal)
+                )
+            }
+            3 => {
+                flat.push((center, DVec3::Z));
+                format!(
+                    "Rectangle(center: {}, edge_u: {}, edge_v: {}{transform})",
+                    triple(center),
+                    triple(DVec3::new(size, 0.0, 0.0)),
+                    triple(DVec3::new(0.0, size * 0.5, 0.0))
+                )
+            }
+            _ => format!(
+                "Hyperboloid(waist_radius: {size:?}, slope: {:?}, y_min: {:?}, y_max: {:?}, caps: {}, transform: (translate: {}))",
+                generator.range(0.0, 1.5),
+                -size,
+                size,
+                generator.next().is_multiple_of(2),
+                triple(center)
+            ),
+        };
+        objects.push(object);
+    }
+    (format!("(objects: [{}])", objects.join(", ")), flat)
+}
+
+/// Random rays: from outside, from inside boxes (object centres), along the
+/// planes of flat shapes (grazing, and lying in box faces), and with a
+/// random far limit.
+fn random_rays(generator: &mut Generator, flat: &[(DVec3, DVec3)], scale: f64) -> Vec<Ray> {
+    let mut rays = Vec::new();
+    for _ in 0..48 {
+        let origin = generator.point(8.0 * scale);
+        rays.push(Ray::new(origin, generator.direction()));
+        let inside = generator.point(4.0 * scale);
+        let mut limited = Ray::new(inside, generator.direction());
+        limited.t_max = generator.range(0.0, 6.0) * scale;
+        rays.push(limited);
+    }
+    for &(center, normal) in flat {
+        // In the shape's plane: lies in a face of its flat box.
+        let along = if normal == DVec3::Y { DVec3::X } else { DVec3::Y };
+        rays.push(Ray::new(center - along * (3.0 * scale), along));
+        // Grazing: a hair off the plane's direction.
+        let grazing = (along + normal * 1e-7).normalize();
+        rays.push(Ray::new(
+            center - grazing * (3.0 * scale) + normal * (1e-7 * scale),
+            grazing,
+        ));
+        // Straight through the centre.
+        rays.push(Ray::new(center + normal * (2.0 * scale), -normal));
+    }
+    rays
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn bvh_nearest_and_any_hit_equal_the_linear_scan(seed in any::<u64>(), count in 1usize..120, scale_exponent in -6i32..=6) {
+        let scale = 10f64.powi(scale_exponent);
+        let mut generator = Generator(seed);
+        let (text, flat) = random_scene(&mut generator, count, scale);
+        let linear = with_accelerator(&text, AcceleratorChoice::Linear);
+        let bvh = with_accelerator(&text, AcceleratorChoice::Bvh);
+        for ray in random_rays(&mut generator, &flat, scale) {
+            let expected = linear.world.intersect(&ray);
+            let got = bvh.world.intersect(&ray);
+            prop_assert_eq!(got, expected, "nearest hit of {:?} in {}", ray, text);
+            prop_assert_eq!(bvh.world.occluded(&ray), linear.world.occluded(&ray), "any hit of {:?} in {}", ray, text);
+        }
+    }
+}
+
+#[test]
+fn soft_shadow_blocker_hint_does_not_change_the_answer() {
+    // The hint only reorders the any-hit search: a stale hint that does not
+    // block must not make a ray occluded, and one that blocks is found.
+    let text = "(objects: [Sphere(center: (0, 0, 0), radius: 1), Sphere(center: (5, 0, 0), radius: 1), Sphere(center: (-5, 0, 0), radius: 1), Sphere(center: (0, 5, 0), radius: 1), Sphere(center: (0, -5, 0), radius: 1), Sphere(center: (0, 0, 5), radius: 1), Sphere(center: (0, 0, -5), radius: 1), Sphere(center: (5, 5, 5), radius: 1), Sphere(center: (-5, -5, -5), radius: 1), Sphere(center: (5, -5, 5), radius: 1)])";
+    let scene = with_accelerator(text, AcceleratorChoice::Bvh);
+    let mut hint = Some(1);
+    let clear = Ray::new(DVec3::new(0.0, 10.0, 10.0), DVec3::Y);
+    assert!(!scene.world.occluded_with_hint(&clear, &mut hint));
+    let blocked = Ray::new(DVec3::new(0.0, 0.0, 10.0), -DVec3::Z);
+    assert!(scene.world.occluded_with_hint(&blocked, &mut hint));
+    assert!(hint.is_some());
+    assert!(scene.world.occluded_with_hint(&blocked, &mut hint));
+}
