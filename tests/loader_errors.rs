@@ -13,7 +13,7 @@ fn errors_of(text: &str) -> Vec<Diagnostic> {
     }
 }
 
-fn syntax_error_of(text: &str) -> (usize, usize, String) {
+fn syntax_error_of(text: &str) -> (u32, u32, String) {
     match load_scene_text(text, "bad.ron", &SceneOverrides::default()) {
         Err(SceneError::Syntax {
             location, message, ..

@@ -123,7 +123,7 @@ impl Bvh {
                 // Just above the best t, so an equal hit is seen too.
                 limited.t_max = t.next_up();
             }
-            if let Some((t, part)) = primitives[index as usize].nearest_hit(&limited, transforms, false) {
+            if let Some((t, part)) = primitives[index as usize].nearest_hit(&limited, transforms) {
                 let better = match best {
                     None => true,
                     Some((best_t, _, best_index)) => t < *best_t || (t == *best_t && index < *best_index),
@@ -187,11 +187,7 @@ impl Bvh {
         ray: &Ray,
         hint: &mut Option<u32>,
     ) -> bool {
-        let blocks = |index: u32| {
-            primitives[index as usize]
-                .nearest_hit(ray, transforms, false)
-                .is_some()
-        };
+        let blocks = |index: u32| primitives[index as usize].nearest_hit(ray, transforms).is_some();
         if let Some(index) = *hint
             && blocks(index)
         {

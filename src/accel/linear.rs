@@ -5,26 +5,68 @@
 //! tested against a bounding sphere, so most rays skip the transform.
 
 use super::primitive::Primitive;
+use crate::geometry::bounds::BoundingSphere;
 use crate::geometry::ray::Ray;
 use crate::geometry::transform::Transform;
 
-/// The nearest `(t, part, primitive)` along `ray` within `(0, ray.t_max)`;
-/// of equal hits the first primitive wins.
-pub fn intersect(primitives: &[Primitive], transforms: &[Transform], ray: &Ray) -> Option<(f64, u8, u32)> {
-    let mut nearest = *ray;
-    let mut winner = None;
-    for (index, primitive) in primitives.iter().enumerate() {
-        if let Some((t, part)) = primitive.nearest_hit(&nearest, transforms, true) {
-            nearest.t_max = t;
-            winner = Some((t, part, index as u32));
-        }
-    }
-    winner
+/// The scan's own data: a bounding sphere per transformed primitive.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LinearScan {
+    bounds: Vec<Option<BoundingSphere>>,
 }
 
-/// Whether anything lies along `ray` within `(0, ray.t_max)`.
-pub fn occluded(primitives: &[Primitive], transforms: &[Transform], ray: &Ray) -> bool {
-    primitives
-        .iter()
-        .any(|primitive| primitive.nearest_hit(ray, transforms, true).is_some())
+impl LinearScan {
+    pub fn build(primitives: &[Primitive], transforms: &[Transform]) -> LinearScan {
+        LinearScan {
+            bounds: primitives.iter().map(|p| p.bounding_sphere(transforms)).collect(),
+        }
+    }
+
+    /// Bytes held by the bounding spheres.
+    pub fn memory_bytes(&self) -> usize {
+        self.bounds.len() * std::mem::size_of::<Option<BoundingSphere>>()
+    }
+
+    #[inline]
+    fn hit(
+        &self,
+        index: usize,
+        primitive: &Primitive,
+        transforms: &[Transform],
+        ray: &Ray,
+    ) -> Option<(f64, u8)> {
+        if let Some(Some(bound)) = self.bounds.get(index)
+            && !bound.may_hit(ray)
+        {
+            return None;
+        }
+        primitive.nearest_hit(ray, transforms)
+    }
+
+    /// The nearest `(t, part, primitive)` along `ray` within
+    /// `(0, ray.t_max)`; of equal hits the first primitive wins.
+    pub fn intersect(
+        &self,
+        primitives: &[Primitive],
+        transforms: &[Transform],
+        ray: &Ray,
+    ) -> Option<(f64, u8, u32)> {
+        let mut nearest = *ray;
+        let mut winner = None;
+        for (index, primitive) in primitives.iter().enumerate() {
+            if let Some((t, part)) = self.hit(index, primitive, transforms, &nearest) {
+                nearest.t_max = t;
+                winner = Some((t, part, index as u32));
+            }
+        }
+        winner
+    }
+
+    /// Whether anything lies along `ray` within `(0, ray.t_max)`.
+    pub fn occluded(&self, primitives: &[Primitive], transforms: &[Transform], ray: &Ray) -> bool {
+        primitives
+            .iter()
+            .enumerate()
+            .any(|(index, primitive)| self.hit(index, primitive, transforms, ray).is_some())
+    }
 }

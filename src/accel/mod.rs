@@ -21,6 +21,7 @@ use std::time::Instant;
 use crate::geometry::ray::Ray;
 use crate::geometry::transform::Transform;
 use bvh::Bvh;
+use linear::LinearScan;
 
 /// Scenes with at most this many bounded primitives use the linear scan
 /// under [`AcceleratorChoice::Auto`].
@@ -39,9 +40,11 @@ pub enum AcceleratorChoice {
 /// How the world answers ray queries.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum Accelerator {
-    /// Test every primitive.
+    /// No queries answered yet: a world before [`Accelerator::build`].
     #[default]
-    Linear,
+    Unbuilt,
+    /// Test every primitive.
+    Linear(LinearScan),
     Bvh(Bvh),
 }
 
@@ -71,16 +74,17 @@ impl Accelerator {
             AcceleratorChoice::Linear => false,
             AcceleratorChoice::Bvh => true,
         };
-        if !use_bvh {
-            return (
-                Accelerator::Linear,
-                AcceleratorSummary {
-                    name: "linear",
-                    ..AcceleratorSummary::default()
-                },
-            );
-        }
         let started = Instant::now();
+        if !use_bvh {
+            let scan = LinearScan::build(primitives, transforms);
+            let summary = AcceleratorSummary {
+                name: "linear",
+                nodes: 0,
+                memory_bytes: scan.memory_bytes(),
+                build_seconds: started.elapsed().as_secs_f64(),
+            };
+            return (Accelerator::Linear(scan), summary);
+        }
         let bvh = Bvh::build(primitives, transforms);
         let summary = AcceleratorSummary {
             name: "bvh",
@@ -100,7 +104,8 @@ impl Accelerator {
         ray: &Ray,
     ) -> Option<(f64, u8, u32)> {
         match self {
-            Accelerator::Linear => linear::intersect(primitives, transforms, ray),
+            Accelerator::Unbuilt => None,
+            Accelerator::Linear(scan) => scan.intersect(primitives, transforms, ray),
             Accelerator::Bvh(bvh) => bvh.intersect(primitives, transforms, ray),
         }
     }
@@ -116,7 +121,8 @@ impl Accelerator {
         hint: &mut Option<u32>,
     ) -> bool {
         match self {
-            Accelerator::Linear => linear::occluded(primitives, transforms, ray),
+            Accelerator::Unbuilt => false,
+            Accelerator::Linear(scan) => scan.occluded(primitives, transforms, ray),
             Accelerator::Bvh(bvh) => bvh.occluded(primitives, transforms, ray, hint),
         }
     }

@@ -8,7 +8,9 @@
 //! material and the texture mapping.
 //!
 //! Transforms live once per object in the world's transform table; a
-//! primitive holds an index into it.
+//! primitive holds an index into it. Data only one accelerator needs (the
+//! linear scan's bounding spheres, the BVH's boxes) lives with that
+//! accelerator, not here.
 
 use glam::DVec3;
 
@@ -119,10 +121,6 @@ pub struct Primitive {
     /// its normal separates an inside from an outside. Refraction into an
     /// open surface has no inside to enter.
     pub encloses_volume: bool,
-    /// For transformed bounded shapes: a world-space sphere around the
-    /// shape, tested first by the linear scan so most rays skip the
-    /// transform.
-    bound: Option<BoundingSphere>,
 }
 
 /// A hit on a primitive, in world space.
@@ -139,23 +137,13 @@ pub struct SurfaceHit {
 }
 
 impl Primitive {
-    /// A primitive, with the bounding sphere it earns when transformed.
     pub fn new(
         shape: PrimitiveShape,
         transform: Option<u32>,
-        transforms: &[Transform],
         materials: (u32, u32),
         element: u32,
         encloses_volume: bool,
     ) -> Primitive {
-        let bound = transform.and_then(|index| {
-            let t = &transforms[index as usize];
-            let (center, radius) = shape.bounding_sphere()?;
-            Some(BoundingSphere::with_margin(
-                t.point_to_world(center),
-                t.length_bound_to_world(radius),
-            ))
-        });
         Primitive {
             shape,
             transform,
@@ -163,8 +151,19 @@ impl Primitive {
             cap_material: materials.1,
             element,
             encloses_volume,
-            bound,
         }
+    }
+
+    /// A world-space sphere around a transformed bounded primitive, for a
+    /// quick test before the ray transform; `None` when untransformed or
+    /// unbounded.
+    pub fn bounding_sphere(&self, transforms: &[Transform]) -> Option<BoundingSphere> {
+        let t = self.transform(transforms)?;
+        let (center, radius) = self.shape.bounding_sphere()?;
+        Some(BoundingSphere::with_margin(
+            t.point_to_world(center),
+            t.length_bound_to_world(radius),
+        ))
     }
 
     /// The material of a part.
@@ -184,16 +183,9 @@ impl Primitive {
     }
 
     /// The nearest `(t, part)` in `(0, ray.t_max)` where the world-space
-    /// ray meets the primitive, testing the bounding sphere first when
-    /// `use_bound` (the linear scan; a BVH has its own boxes).
+    /// ray meets the primitive.
     #[inline]
-    pub fn nearest_hit(&self, ray: &Ray, transforms: &[Transform], use_bound: bool) -> Option<(f64, u8)> {
-        if use_bound
-            && let Some(bound) = &self.bound
-            && !bound.may_hit(ray)
-        {
-            return None;
-        }
+    pub fn nearest_hit(&self, ray: &Ray, transforms: &[Transform]) -> Option<(f64, u8)> {
         match self.transform(transforms) {
             None => self.shape.nearest_hit(ray),
             Some(transform) => self.shape.nearest_hit(&transform.ray_to_object(ray)),

@@ -60,13 +60,13 @@ pub fn load_scene_text(
     let description = description::parse_scene_text(text).map_err(|error| SceneError::Syntax {
         file: file.to_string(),
         location: Location {
-            line: error.span.start.line,
-            column: error.span.start.col,
+            line: error.span.start.line as u32,
+            column: error.span.start.col as u32,
         },
         message: error.code.to_string(),
     })?;
     let source_map = SourceMap::scan(text);
-    let (mut scene, mut diagnostics) = validate::validate(&description, file, &source_map, overrides);
+    let (mut scene, mut diagnostics) = validate::validate(description, file, &source_map, overrides);
     // Assets are read even when validation found errors, so that one run
     // reports every problem, unreadable textures included.
     assets::load_assets(

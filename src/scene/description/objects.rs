@@ -23,7 +23,7 @@ pub struct SphereDescription {
     pub center: Triple,
     pub radius: f64,
     pub material: Option<String>,
-    pub transform: Option<TransformDescription>,
+    pub transform: Option<Box<TransformDescription>>,
 }
 
 impl Default for SphereDescription {
@@ -43,7 +43,7 @@ pub struct PlaneDescription {
     pub point: Triple,
     pub normal: Triple,
     pub material: Option<String>,
-    pub transform: Option<TransformDescription>,
+    pub transform: Option<Box<TransformDescription>>,
 }
 
 impl Default for PlaneDescription {
@@ -66,7 +66,7 @@ pub struct RectangleDescription {
     pub edge_u: Triple,
     pub edge_v: Triple,
     pub material: Option<String>,
-    pub transform: Option<TransformDescription>,
+    pub transform: Option<Box<TransformDescription>>,
 }
 
 impl Default for RectangleDescription {
@@ -88,7 +88,7 @@ pub struct DiscDescription {
     pub normal: Triple,
     pub radius: f64,
     pub material: Option<String>,
-    pub transform: Option<TransformDescription>,
+    pub transform: Option<Box<TransformDescription>>,
 }
 
 impl Default for DiscDescription {
@@ -116,7 +116,7 @@ pub struct HyperboloidDescription {
     pub material: Option<String>,
     /// Material of the caps; defaults to `material`.
     pub cap_material: Option<String>,
-    pub transform: Option<TransformDescription>,
+    pub transform: Option<Box<TransformDescription>>,
 }
 
 impl Default for HyperboloidDescription {
@@ -141,7 +141,7 @@ pub struct GroupDescription {
     pub objects: Vec<ObjectDescription>,
     /// Material for members that name none.
     pub material: Option<String>,
-    pub transform: Option<TransformDescription>,
+    pub transform: Option<Box<TransformDescription>>,
 }
 
 /// Scale, then rotate about x, y, z (degrees), then translate.

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{Validator, join};
+use super::{PathText, Validator, field};
 use crate::scene::assets::AssetRequests;
 use crate::scene::description::{MaterialDescription, SceneDescription, TextureDescription};
 use crate::scene::diagnostics::closest_name;
@@ -76,7 +76,7 @@ impl Validator<'_> {
     pub(super) fn material(
         &mut self,
         name: &str,
-        path: &str,
+        path: impl PathText,
         table: &mut MaterialTable,
         assets: &mut AssetRequests,
     ) -> usize {
@@ -127,25 +127,25 @@ impl Validator<'_> {
             .unwrap_or_else(|| Material::plain(name));
         m.name = name.to_string();
         if let Some(diffuse) = d.diffuse {
-            m.diffuse = self.color(&join(&path, "diffuse"), diffuse);
+            m.diffuse = self.color(field(&path, "diffuse"), diffuse);
             if d.preset.is_none() && d.ambient.is_none() {
                 m.ambient = m.diffuse;
             }
         }
         if let Some(ambient) = d.ambient {
-            m.ambient = self.color(&join(&path, "ambient"), ambient);
+            m.ambient = self.color(field(&path, "ambient"), ambient);
         }
         if let Some(specular) = d.specular {
-            m.specular = self.color(&join(&path, "specular"), specular);
+            m.specular = self.color(field(&path, "specular"), specular);
         }
         if let Some(shininess) = d.shininess {
-            m.shininess = self.non_negative(&join(&path, "shininess"), shininess, "shininess");
+            m.shininess = self.non_negative(field(&path, "shininess"), shininess, "shininess");
         }
         if let Some(reflectivity) = d.reflectivity {
-            let field = join(&path, "reflectivity");
-            if self.finite(&field, reflectivity) && !(0.0..=1.0).contains(&reflectivity) {
+            let field = field(&path, "reflectivity");
+            if self.finite(field, reflectivity) && !(0.0..=1.0).contains(&reflectivity) {
                 self.error(
-                    &field,
+                    field,
                     format!("reflectivity must be in [0, 1], got {reflectivity}"),
                 );
             }
@@ -158,21 +158,21 @@ impl Validator<'_> {
             }
         }
         if let Some(index) = d.refractive_index {
-            let field = join(&path, "refractive_index");
-            if self.finite(&field, index) && index < 1.0 {
-                self.error(&field, format!("refractive index must be >= 1, got {index}"));
+            let field = field(&path, "refractive_index");
+            if self.finite(field, index) && index < 1.0 {
+                self.error(field, format!("refractive index must be >= 1, got {index}"));
             }
             m.refractive_index = Some(index);
         }
         if let Some(absorption) = d.absorption {
-            m.absorption = self.color(&join(&path, "absorption"), absorption);
+            m.absorption = self.color(field(&path, "absorption"), absorption);
         }
         if let Some(falloff) = d.reflection_falloff {
             m.reflection_falloff =
-                self.non_negative(&join(&path, "reflection_falloff"), falloff, "reflection_falloff");
+                self.non_negative(field(&path, "reflection_falloff"), falloff, "reflection_falloff");
         }
         if let Some(texture) = &d.texture {
-            m.texture = self.texture(texture, &join(&path, "texture"), assets);
+            m.texture = self.texture(texture, field(&path, "texture"), assets);
         }
         m
     }

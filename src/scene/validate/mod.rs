@@ -28,7 +28,7 @@ mod transforms;
 use glam::DVec3;
 
 use super::assets::AssetRequests;
-use super::description::{SceneDescription, Triple};
+use super::description::{ObjectDescription, SceneDescription, Triple};
 use super::diagnostics::{Diagnostic, Severity};
 use super::source_map::SourceMap;
 use crate::accel::{Accelerator, AcceleratorChoice, AcceleratorSummary};
@@ -78,7 +78,7 @@ pub struct ValidatedScene {
 /// folder is where relative asset paths start. Returns what could be built
 /// and every finding; the scene is usable only if no finding is an error.
 pub fn validate(
-    description: &SceneDescription,
+    mut description: SceneDescription,
     file: &str,
     source_map: &SourceMap,
     overrides: &SceneOverrides,
@@ -88,14 +88,17 @@ pub fn validate(
         source_map,
         diagnostics: Vec::new(),
     };
-    let scene = validator.scene(description, overrides);
+    // Objects are consumed one by one, so a large scene's description and
+    // its world are not both in memory whole.
+    let objects = std::mem::take(&mut description.objects);
+    let scene = validator.scene(&description, objects, overrides);
     (scene, validator.diagnostics)
 }
 
 /// Collects findings while the element validators walk the description.
 struct Validator<'a> {
     file: &'a str,
-    source_map: &'a SourceMap,
+    source_map: &'a SourceMap<'a>,
     diagnostics: Vec<Diagnostic>,
 }
 
@@ -103,31 +106,63 @@ fn vector(t: Triple) -> DVec3 {
     DVec3::new(t.0, t.1, t.2)
 }
 
-/// `path.field`, the element path of a field.
-fn join(path: &str, field: &str) -> String {
-    format!("{path}.{field}")
+/// An element path, turned into text only when a finding is reported:
+/// validating a million objects then builds no path strings.
+trait PathText: Copy {
+    fn text(&self) -> String;
+}
+
+impl PathText for &str {
+    fn text(&self) -> String {
+        (*self).to_string()
+    }
+}
+
+impl PathText for &String {
+    fn text(&self) -> String {
+        (*self).clone()
+    }
+}
+
+/// The path of field `name` of the element at `parent`.
+#[derive(Clone, Copy, Debug)]
+struct Field<'a, P: PathText> {
+    parent: P,
+    name: &'a str,
+}
+
+impl<P: PathText> PathText for Field<'_, P> {
+    fn text(&self) -> String {
+        format!("{}.{}", self.parent.text(), self.name)
+    }
+}
+
+/// `path.name`, the element path of a field.
+fn field<P: PathText>(path: P, name: &str) -> Field<'_, P> {
+    Field { parent: path, name }
 }
 
 impl Validator<'_> {
-    fn report(&mut self, severity: Severity, path: &str, message: String) {
+    fn report(&mut self, severity: Severity, path: impl PathText, message: String) {
+        let path = path.text();
         self.diagnostics.push(Diagnostic {
             severity,
             file: self.file.to_string(),
-            path: path.to_string(),
-            location: self.source_map.locate(path),
+            location: self.source_map.locate(&path),
+            path,
             message,
         });
     }
 
-    fn error(&mut self, path: &str, message: impl Into<String>) {
+    fn error(&mut self, path: impl PathText, message: impl Into<String>) {
         self.report(Severity::Error, path, message.into());
     }
 
-    fn warning(&mut self, path: &str, message: impl Into<String>) {
+    fn warning(&mut self, path: impl PathText, message: impl Into<String>) {
         self.report(Severity::Warning, path, message.into());
     }
 
-    fn finite(&mut self, path: &str, value: f64) -> bool {
+    fn finite(&mut self, path: impl PathText, value: f64) -> bool {
         if value.is_finite() {
             true
         } else {
@@ -136,7 +171,7 @@ impl Validator<'_> {
         }
     }
 
-    fn point(&mut self, path: &str, t: Triple) -> DVec3 {
+    fn point(&mut self, path: impl PathText, t: Triple) -> DVec3 {
         let v = vector(t);
         if !v.is_finite() {
             self.error(
@@ -147,7 +182,7 @@ impl Validator<'_> {
         v
     }
 
-    fn direction(&mut self, path: &str, t: Triple) -> DVec3 {
+    fn direction(&mut self, path: impl PathText, t: Triple) -> DVec3 {
         let v = self.point(path, t);
         if v.is_finite() && v.length_squared() == 0.0 {
             self.error(path, "direction has zero length; give a non-zero vector");
@@ -156,7 +191,7 @@ impl Validator<'_> {
         if !v.is_finite() { DVec3::Y } else { v.normalize() }
     }
 
-    fn color(&mut self, path: &str, t: Triple) -> Color {
+    fn color(&mut self, path: impl PathText, t: Triple) -> Color {
         let c = self.point(path, t);
         if c.is_finite() && c.min_element() < 0.0 {
             self.error(path, "colour components must be >= 0 (linear RGB)");
@@ -164,21 +199,26 @@ impl Validator<'_> {
         c
     }
 
-    fn positive(&mut self, path: &str, value: f64, what: &str) -> f64 {
+    fn positive(&mut self, path: impl PathText, value: f64, what: &str) -> f64 {
         if self.finite(path, value) && value <= 0.0 {
             self.error(path, format!("{what} must be > 0, got {value}"));
         }
         value
     }
 
-    fn non_negative(&mut self, path: &str, value: f64, what: &str) -> f64 {
+    fn non_negative(&mut self, path: impl PathText, value: f64, what: &str) -> f64 {
         if self.finite(path, value) && value < 0.0 {
             self.error(path, format!("{what} must be >= 0, got {value}"));
         }
         value
     }
     /// The whole scene, element kind by element kind, in file order.
-    fn scene(&mut self, description: &SceneDescription, overrides: &SceneOverrides) -> ValidatedScene {
+    fn scene(
+        &mut self,
+        description: &SceneDescription,
+        objects: Vec<ObjectDescription>,
+        overrides: &SceneOverrides,
+    ) -> ValidatedScene {
         let camera = self.camera(&description.camera, overrides);
         let (mode, sampling, reflection_depth) = self.mode(&description.render, overrides);
         let background = self.color("render.background", description.render.background);
@@ -191,7 +231,8 @@ impl Validator<'_> {
         let mut primitives = Vec::new();
         let mut transforms = Vec::new();
         let mut elements = Vec::new();
-        for (index, object) in description.objects.iter().enumerate() {
+        let no_objects = objects.is_empty();
+        for (index, object) in objects.into_iter().enumerate() {
             let path = format!("objects[{index}]");
             let mut context = objects::ObjectContext {
                 materials: &mut materials,
@@ -200,7 +241,7 @@ impl Validator<'_> {
                 transforms: &mut transforms,
                 elements: &mut elements,
             };
-            self.object(object, &path, None, None, &mut context);
+            self.object(&object, &path, None, None, &mut context);
         }
         self.unused_materials(description, &materials, &mut assets);
 
@@ -210,7 +251,7 @@ impl Validator<'_> {
                 lights.push(light);
             }
         }
-        if description.objects.is_empty() {
+        if no_objects {
             self.warning(
                 "objects",
                 "the scene has no objects; the image will be the background",

@@ -3,7 +3,7 @@
 //! report's compound: the surface plus, with `caps`, two discs.
 
 use super::materials::MaterialTable;
-use super::{Validator, join};
+use super::{Validator, field};
 use crate::accel::{Primitive, PrimitiveShape};
 use crate::geometry::shapes::{Disc, HyperboloidSurface, Plane, Rectangle, Shape, Sphere};
 use crate::geometry::transform::Transform;
@@ -41,7 +41,8 @@ impl Validator<'_> {
             ObjectDescription::Hyperboloid(d) => (&d.material, d.transform.as_ref()),
             ObjectDescription::Group(d) => (&d.material, d.transform.as_ref()),
         };
-        let Ok(transform) = self.transform(transform_description, path, parent_transform) else {
+        let Ok(transform) = self.transform(transform_description.map(|t| &**t), path, parent_transform)
+        else {
             return;
         };
         let material_name = material_name
@@ -66,8 +67,8 @@ impl Validator<'_> {
             return;
         }
 
-        let material_path = join(path, "material");
-        let material = self.material(material_name, &material_path, context.materials, context.assets);
+        let material_path = field(path, "material");
+        let material = self.material(material_name, material_path, context.materials, context.assets);
         context.elements.push(SceneElement {
             path: path.to_string(),
             location: self.source_map.locate(path),
@@ -76,8 +77,8 @@ impl Validator<'_> {
         // (shape, closed, cap material) of a valid object.
         let built: Option<(PrimitiveShape, bool, usize)> = match object {
             ObjectDescription::Sphere(d) => {
-                let center = self.point(&join(path, "center"), d.center);
-                let radius = self.positive(&join(path, "radius"), d.radius, "radius");
+                let center = self.point(field(path, "center"), d.center);
+                let radius = self.positive(field(path, "radius"), d.radius, "radius");
                 Some((
                     PrimitiveShape::Single(Shape::Sphere(Sphere { center, radius })),
                     true,
@@ -85,8 +86,8 @@ impl Validator<'_> {
                 ))
             }
             ObjectDescription::Plane(d) => {
-                let point = self.point(&join(path, "point"), d.point);
-                let normal = self.direction(&join(path, "normal"), d.normal);
+                let point = self.point(field(path, "point"), d.point);
+                let normal = self.direction(field(path, "normal"), d.normal);
                 Some((
                     PrimitiveShape::Single(Shape::Plane(Plane { point, normal })),
                     false,
@@ -94,9 +95,9 @@ impl Validator<'_> {
                 ))
             }
             ObjectDescription::Rectangle(d) => {
-                let center = self.point(&join(path, "center"), d.center);
-                let edge_u = self.point(&join(path, "edge_u"), d.edge_u);
-                let edge_v = self.point(&join(path, "edge_v"), d.edge_v);
+                let center = self.point(field(path, "center"), d.center);
+                let edge_u = self.point(field(path, "edge_u"), d.edge_u);
+                let edge_v = self.point(field(path, "edge_v"), d.edge_v);
                 match Rectangle::new(center, edge_u, edge_v) {
                     Some(rectangle) => Some((
                         PrimitiveShape::Single(Shape::Rectangle(rectangle)),
@@ -105,7 +106,7 @@ impl Validator<'_> {
                     )),
                     None => {
                         self.error(
-                            &join(path, "edge_u"),
+                            field(path, "edge_u"),
                             "edge_u and edge_v must be non-zero and not parallel",
                         );
                         None
@@ -113,9 +114,9 @@ impl Validator<'_> {
                 }
             }
             ObjectDescription::Disc(d) => {
-                let center = self.point(&join(path, "center"), d.center);
-                let normal = self.direction(&join(path, "normal"), d.normal);
-                let radius = self.positive(&join(path, "radius"), d.radius, "radius");
+                let center = self.point(field(path, "center"), d.center);
+                let normal = self.direction(field(path, "normal"), d.normal);
+                let radius = self.positive(field(path, "radius"), d.radius, "radius");
                 let disc = Disc {
                     center,
                     normal,
@@ -124,13 +125,13 @@ impl Validator<'_> {
                 Some((PrimitiveShape::Single(Shape::Disc(disc)), false, material))
             }
             ObjectDescription::Hyperboloid(d) => {
-                let waist_radius = self.positive(&join(path, "waist_radius"), d.waist_radius, "waist_radius");
-                let slope = self.non_negative(&join(path, "slope"), d.slope, "slope");
+                let waist_radius = self.positive(field(path, "waist_radius"), d.waist_radius, "waist_radius");
+                let slope = self.non_negative(field(path, "slope"), d.slope, "slope");
                 let y_ok =
-                    self.finite(&join(path, "y_min"), d.y_min) & self.finite(&join(path, "y_max"), d.y_max);
+                    self.finite(field(path, "y_min"), d.y_min) & self.finite(field(path, "y_max"), d.y_max);
                 if y_ok && d.y_min >= d.y_max {
                     self.error(
-                        &join(path, "y_max"),
+                        field(path, "y_max"),
                         format!(
                             "y_max ({}) must be greater than y_min ({}); the surface would be empty",
                             d.y_max, d.y_min
@@ -147,7 +148,7 @@ impl Validator<'_> {
                     let cap_material = match &d.cap_material {
                         Some(name) => self.material(
                             name,
-                            &join(path, "cap_material"),
+                            field(path, "cap_material"),
                             context.materials,
                             context.assets,
                         ),
@@ -169,7 +170,6 @@ impl Validator<'_> {
             context.primitives.push(Primitive::new(
                 shape,
                 transform_index,
-                context.transforms,
                 (material as u32, cap_material as u32),
                 element,
                 closed,

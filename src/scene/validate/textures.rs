@@ -1,7 +1,7 @@
 //! `texture`: solid, checker and image textures with their (u, v)
 //! transforms. An image is only requested here; the asset pass reads it.
 
-use super::{Validator, join};
+use super::{PathText, Validator, field};
 use crate::color::Color;
 use crate::scene::assets::AssetRequests;
 use crate::scene::description::{FilterName, TextureDescription, WrapName};
@@ -27,17 +27,23 @@ fn wrap_mode(name: WrapName) -> WrapMode {
 }
 
 impl Validator<'_> {
-    fn uv_transform(&mut self, path: &str, scale: (f64, f64), offset: (f64, f64), rotation: f64) -> Texture {
-        let scale_path = join(path, "uv_scale");
-        if self.finite(&scale_path, scale.0)
-            && self.finite(&scale_path, scale.1)
+    fn uv_transform(
+        &mut self,
+        path: impl PathText,
+        scale: (f64, f64),
+        offset: (f64, f64),
+        rotation: f64,
+    ) -> Texture {
+        let scale_path = field(path, "uv_scale");
+        if self.finite(scale_path, scale.0)
+            && self.finite(scale_path, scale.1)
             && (scale.0 == 0.0 || scale.1 == 0.0)
         {
-            self.error(&scale_path, "uv_scale components must be non-zero");
+            self.error(scale_path, "uv_scale components must be non-zero");
         }
-        let offset_path = join(path, "uv_offset");
-        let _ = self.finite(&offset_path, offset.0) && self.finite(&offset_path, offset.1);
-        let _ = self.finite(&join(path, "uv_rotation"), rotation);
+        let offset_path = field(path, "uv_offset");
+        let _ = self.finite(offset_path, offset.0) && self.finite(offset_path, offset.1);
+        let _ = self.finite(field(path, "uv_rotation"), rotation);
         let radians = rotation.to_radians();
         Texture {
             pattern: Pattern::Solid(Color::ONE),
@@ -50,20 +56,20 @@ impl Validator<'_> {
     pub(super) fn texture(
         &mut self,
         texture: &TextureDescription,
-        path: &str,
+        path: impl PathText,
         assets: &mut AssetRequests,
     ) -> Option<Texture> {
         match texture {
             TextureDescription::Solid(solid) => Some(Texture {
-                pattern: Pattern::Solid(self.color(&join(path, "color"), solid.color)),
+                pattern: Pattern::Solid(self.color(field(path, "color"), solid.color)),
                 ..self.uv_transform(path, (1.0, 1.0), (0.0, 0.0), 0.0)
             }),
             TextureDescription::Checker(checker) => {
                 let colors = [
-                    self.color(&join(path, "colors"), checker.colors.0),
-                    self.color(&join(path, "colors"), checker.colors.1),
+                    self.color(field(path, "colors"), checker.colors.0),
+                    self.color(field(path, "colors"), checker.colors.1),
                 ];
-                let scale = self.positive(&join(path, "scale"), checker.scale, "checker scale");
+                let scale = self.positive(field(path, "scale"), checker.scale, "checker scale");
                 Some(Texture {
                     pattern: Pattern::Checker {
                         colors,
@@ -74,7 +80,7 @@ impl Validator<'_> {
                 })
             }
             TextureDescription::Image(image) => {
-                let index = assets.request_image(&image.path, &join(path, "path"));
+                let index = assets.request_image(&image.path, &field(path, "path").text());
                 Some(Texture {
                     pattern: Pattern::Image {
                         image: index,

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::{Validator, join, vector};
+use super::{Validator, field, vector};
 use crate::geometry::transform::Transform;
 use crate::scene::description::{ScaleDescription, TransformDescription};
 
@@ -17,33 +17,33 @@ impl Validator<'_> {
         let own = match description {
             None => None,
             Some(d) => {
-                let tpath = join(path, "transform");
+                let tpath = field(path, "transform");
                 let scale = match d.scale {
                     None => DVec3::ONE,
                     Some(ScaleDescription::Uniform(s)) => DVec3::splat(s),
                     Some(ScaleDescription::PerAxis(t)) => vector(t),
                 };
-                let scale_path = join(&tpath, "scale");
+                let scale_path = field(tpath, "scale");
                 if !scale.is_finite() {
-                    self.error(&scale_path, "scale has a non-finite component");
+                    self.error(scale_path, "scale has a non-finite component");
                     return Err(());
                 }
                 if scale.abs().min_element() == 0.0 {
                     self.error(
-                        &scale_path,
+                        scale_path,
                         "scale has a zero component, which flattens the object; use a non-zero scale",
                     );
                     return Err(());
                 }
-                let rotate = self.point(&join(&tpath, "rotate"), d.rotate.unwrap_or_default());
-                let translate = self.point(&join(&tpath, "translate"), d.translate.unwrap_or_default());
+                let rotate = self.point(field(tpath, "rotate"), d.rotate.unwrap_or_default());
+                let translate = self.point(field(tpath, "translate"), d.translate.unwrap_or_default());
                 if !rotate.is_finite() || !translate.is_finite() {
                     return Err(());
                 }
                 match Transform::from_scale_rotation_translation(scale, rotate, translate) {
                     Some(t) => Some(t),
                     None => {
-                        self.error(&tpath, "transform is singular and cannot be inverted");
+                        self.error(tpath, "transform is singular and cannot be inverted");
                         return Err(());
                     }
                 }
@@ -57,7 +57,7 @@ impl Validator<'_> {
                 Some(composed) => Ok(Some(composed)),
                 None => {
                     self.error(
-                        &join(path, "transform"),
+                        field(path, "transform"),
                         "transform composed with its group's is singular",
                     );
                     Err(())
