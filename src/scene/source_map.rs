@@ -364,9 +364,7 @@ impl<'a> Scanner<'a> {
         for slot in 0..=offset {
             if self.lookahead[slot].is_none() {
                 self.lookahead[slot] = self.lex();
-                if self.lookahead[slot].is_none() {
-                    return None;
-                }
+                self.lookahead[slot]?;
             }
         }
         self.lookahead[offset]
