@@ -65,7 +65,7 @@ pub struct World {
 impl World {
     /// Builds the accelerator `choice` asks for (replacing any).
     pub fn build_accelerator(&mut self, choice: AcceleratorChoice) {
-        let (accelerator, summary) = Accelerator::build(choice, &self.primitives, &self.transforms);
+        let (accelerator, summary) = Accelerator::build(choice, &mut self.primitives, &self.transforms);
         self.accelerator = accelerator;
         self.accelerator_summary = summary;
     }

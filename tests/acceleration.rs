@@ -192,9 +192,14 @@ proptest! {
         let (text, flat) = random_scene(&mut generator, count, scale);
         let linear = with_accelerator(&text, AcceleratorChoice::Linear);
         let bvh = with_accelerator(&text, AcceleratorChoice::Bvh);
+        // The BVH reorders primitives, so hits are compared by the element
+        // (the object in the file) they belong to.
+        let key = |scene: &LoadedScene, hit: Option<rtx::accel::SurfaceHit>| {
+            hit.map(|h| (scene.world.primitives[h.primitive].element, h.part, h.distance, h.point, h.object_position))
+        };
         for ray in random_rays(&mut generator, &flat, scale) {
-            let expected = linear.world.intersect(&ray);
-            let got = bvh.world.intersect(&ray);
+            let expected = key(&linear, linear.world.intersect(&ray));
+            let got = key(&bvh, bvh.world.intersect(&ray));
             prop_assert_eq!(got, expected, "nearest hit of {:?} in {}", ray, text);
             prop_assert_eq!(bvh.world.occluded(&ray), linear.world.occluded(&ray), "any hit of {:?} in {}", ray, text);
         }

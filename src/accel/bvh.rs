@@ -4,9 +4,14 @@
 //! **Same answers as the linear scan.** Node boxes are padded and rounded
 //! outward ([`PaddedBox`]), so no hit is ever culled. The nearest hit is the
 //! one the linear scan returns, ties included: a candidate at the same `t`
-//! as the best so far wins only with a smaller primitive index (each
-//! primitive is tested with `t_max` just above the best `t`, so equal hits
-//! are seen). Images are therefore bit-identical with either accelerator.
+//! as the best so far wins only when it comes earlier in the file (a
+//! smaller element index; each primitive is tested with `t_max` just above
+//! the best `t`, so equal hits are seen). Images are therefore
+//! bit-identical with either accelerator.
+//!
+//! **Memory order.** The build returns a permutation that the world applies
+//! to its primitives: each leaf's primitives are then contiguous, and a
+//! leaf test reads one run of memory instead of scattered primitives.
 //!
 //! **Build.** Primitives are binned by centroid into 16 bins along the
 //! longest axis of their centroids' box; the split with the smallest
@@ -43,12 +48,13 @@ const MAX_DEPTH: usize = 64;
 #[repr(C)]
 struct Node {
     bounds: PaddedBox,
-    /// Leaf: first index into `order`. Interior: offset of the right child
+    /// Leaf: first primitive (in the permuted order). Interior: offset of the right child
     /// from this node.
     offset: u32,
     /// Leaf: primitive count (> 0). Interior: 0.
     count: u16,
-    /// Interior: the split axis, for near-first traversal.
+    /// Interior: the split axis (kept for diagnostics; traversal orders
+    /// children by their entry distance).
     axis: u16,
 }
 
@@ -64,19 +70,21 @@ struct Item {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
     nodes: Vec<Node>,
-    /// Primitive indices in leaf order.
-    order: Vec<u32>,
     /// Primitives without a box (planes, or boxes too large for `f32`),
-    /// tested by every ray, in index order.
-    unbounded: Vec<u32>,
+    /// tested by every ray: the permuted primitives from here on.
+    first_unbounded: u32,
+    /// Primitives in all.
+    primitive_count: u32,
 }
 
 /// The nearest hit found so far: `(t, part, primitive)`.
 type Best = Option<(f64, u8, u32)>;
 
 impl Bvh {
-    /// Builds the hierarchy over `primitives`.
-    pub fn build(primitives: &[Primitive], transforms: &[Transform]) -> Bvh {
+    /// Builds the hierarchy over `primitives`, and the order the primitives
+    /// must be put in for it: `order[i]` is the index, before, of the
+    /// primitive that goes to position `i`.
+    pub fn build(primitives: &[Primitive], transforms: &[Transform]) -> (Bvh, Vec<u32>) {
         let mut items = Vec::with_capacity(primitives.len());
         let mut unbounded = Vec::new();
         for (index, primitive) in primitives.iter().enumerate() {
@@ -97,11 +105,15 @@ impl Bvh {
         } else {
             build_subtree(&mut items, 0, 0)
         };
-        Bvh {
+        let first_unbounded = items.len() as u32;
+        let mut order: Vec<u32> = items.iter().map(|item| item.primitive).collect();
+        order.extend(unbounded);
+        let bvh = Bvh {
             nodes,
-            order: items.iter().map(|item| item.primitive).collect(),
-            unbounded,
-        }
+            first_unbounded,
+            primitive_count: primitives.len() as u32,
+        };
+        (bvh, order)
     }
 
     /// Nodes in the tree.
@@ -111,7 +123,7 @@ impl Bvh {
 
     /// Bytes held by nodes and index lists.
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<Node>() + (self.order.len() + self.unbounded.len()) * 4
+        self.nodes.len() * std::mem::size_of::<Node>()
     }
 
     /// The nearest `(t, part, primitive)` along `ray` within `(0, ray.t_max)`.
@@ -123,55 +135,78 @@ impl Bvh {
                 // Just above the best t, so an equal hit is seen too.
                 limited.t_max = t.next_up();
             }
-            if let Some((t, part)) = primitives[index as usize].nearest_hit(&limited, transforms) {
+            let primitive = &primitives[index as usize];
+            if let Some((t, part)) = primitive.nearest_hit(&limited, transforms) {
                 let better = match best {
                     None => true,
-                    Some((best_t, _, best_index)) => t < *best_t || (t == *best_t && index < *best_index),
+                    Some((best_t, _, best_index)) => {
+                        t < *best_t
+                            || (t == *best_t && primitive.element < primitives[*best_index as usize].element)
+                    }
                 };
                 if better {
                     *best = Some((t, part, index));
                 }
             }
         };
-        for &index in &self.unbounded {
+        for index in self.first_unbounded..self.primitive_count {
             test(index, &mut best);
         }
         if self.nodes.is_empty() {
             return best;
         }
         let inverse = ray.direction.recip();
-        let negative = [
-            ray.direction.x < 0.0,
-            ray.direction.y < 0.0,
-            ray.direction.z < 0.0,
-        ];
-        let mut stack = [0u32; MAX_DEPTH];
+        let root_limit = best.map_or(ray.t_max, |(t, _, _)| t);
+        let Some(root_entry) = self.nodes[0].bounds.entry(ray.origin, inverse, root_limit) else {
+            return best;
+        };
+        // Nodes whose boxes the ray enters, with the entry distance: a node
+        // is skipped without a box test once the best hit is nearer.
+        let mut stack = [(0u32, 0.0f64); MAX_DEPTH];
+        stack[0] = (0, root_entry);
         let mut depth = 1;
         while depth > 0 {
             depth -= 1;
-            let node_index = stack[depth] as usize;
-            let node = &self.nodes[node_index];
+            let (node_index, entry) = stack[depth];
             let limit = best.map_or(ray.t_max, |(t, _, _)| t);
-            if node.bounds.entry(ray.origin, inverse, limit).is_none() {
+            if entry > limit {
                 continue;
             }
+            let node = &self.nodes[node_index as usize];
             if node.count > 0 {
                 let start = node.offset as usize;
-                for &index in &self.order[start..start + usize::from(node.count)] {
-                    test(index, &mut best);
+                for index in start..start + usize::from(node.count) {
+                    test(index as u32, &mut best);
                 }
-            } else {
-                let left = node_index as u32 + 1;
-                let right = node_index as u32 + node.offset;
-                // Visit the child on the ray's near side first.
-                let (near, far) = if negative[usize::from(node.axis)] {
-                    (right, left)
-                } else {
-                    (left, right)
-                };
-                stack[depth] = far;
-                stack[depth + 1] = near;
-                depth += 2;
+                continue;
+            }
+            let left = node_index + 1;
+            let right = node_index + node.offset;
+            let left_entry = self.nodes[left as usize].bounds.entry(ray.origin, inverse, limit);
+            let right_entry = self.nodes[right as usize]
+                .bounds
+                .entry(ray.origin, inverse, limit);
+            // The nearer child is visited first (pushed last).
+            match (left_entry, right_entry) {
+                (Some(l), Some(r)) => {
+                    let ((near, near_entry), (far, far_entry)) = if l <= r {
+                        ((left, l), (right, r))
+                    } else {
+                        ((right, r), (left, l))
+                    };
+                    stack[depth] = (far, far_entry);
+                    stack[depth + 1] = (near, near_entry);
+                    depth += 2;
+                }
+                (Some(l), None) => {
+                    stack[depth] = (left, l);
+                    depth += 1;
+                }
+                (None, Some(r)) => {
+                    stack[depth] = (right, r);
+                    depth += 1;
+                }
+                (None, None) => {}
             }
         }
         best
@@ -193,7 +228,7 @@ impl Bvh {
         {
             return true;
         }
-        for &index in &self.unbounded {
+        for index in self.first_unbounded..self.primitive_count {
             if blocks(index) {
                 *hint = Some(index);
                 return true;
@@ -214,9 +249,9 @@ impl Bvh {
             }
             if node.count > 0 {
                 let start = node.offset as usize;
-                for &index in &self.order[start..start + usize::from(node.count)] {
-                    if blocks(index) {
-                        *hint = Some(index);
+                for index in start..start + usize::from(node.count) {
+                    if blocks(index as u32) {
+                        *hint = Some(index as u32);
                         return true;
                     }
                 }

@@ -25,7 +25,7 @@ use linear::LinearScan;
 
 /// Scenes with at most this many bounded primitives use the linear scan
 /// under [`AcceleratorChoice::Auto`].
-pub const LINEAR_SCAN_LIMIT: usize = 8;
+pub const LINEAR_SCAN_LIMIT: usize = 6;
 
 /// Which accelerator a world should use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -59,10 +59,12 @@ pub struct AcceleratorSummary {
 }
 
 impl Accelerator {
-    /// Builds the accelerator `choice` asks for over `primitives`.
+    /// Builds the accelerator `choice` asks for over `primitives`, which
+    /// it may reorder (the BVH puts each leaf's primitives together; ties
+    /// between equal hits go by element, so the order changes no answer).
     pub fn build(
         choice: AcceleratorChoice,
-        primitives: &[Primitive],
+        primitives: &mut Vec<Primitive>,
         transforms: &[Transform],
     ) -> (Accelerator, AcceleratorSummary) {
         let bounded = primitives
@@ -85,7 +87,12 @@ impl Accelerator {
             };
             return (Accelerator::Linear(scan), summary);
         }
-        let bvh = Bvh::build(primitives, transforms);
+        let (bvh, order) = Bvh::build(primitives, transforms);
+        let mut taken: Vec<Option<Primitive>> = std::mem::take(primitives).into_iter().map(Some).collect();
+        *primitives = order
+            .iter()
+            .map(|&index| taken[index as usize].take().expect("a permutation"))
+            .collect();
         let summary = AcceleratorSummary {
             name: "bvh",
             nodes: bvh.node_count(),

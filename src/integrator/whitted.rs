@@ -72,6 +72,11 @@ pub struct TraceScratch {
     /// estimates (per channel), for the noise estimate at one sample per
     /// pixel.
     pub shadow_variance: Color,
+    /// Per light, the primitive that last blocked a shadow ray towards it:
+    /// tested first by the next one (neighbouring points and the rays of
+    /// one soft shadow are usually blocked by the same object). Only the
+    /// order of the any-hit search depends on it, never its answer.
+    shadow_hints: Vec<Option<u32>>,
 }
 
 /// The colour along a camera ray, with every ray it causes counted. `key`
@@ -90,7 +95,9 @@ pub fn trace_camera_ray(
 ) -> Color {
     let mut next_dimension = FIRST_SHADING_DIMENSION;
     scratch.shadow_variance = Color::ZERO;
+    scratch.shadow_hints.resize(world.lights.len(), None);
     let pending = &mut scratch.pending;
+    let hints = &mut scratch.shadow_hints;
     pending.clear();
     pending.push(PendingRay {
         ray,
@@ -130,6 +137,7 @@ pub fn trace_camera_ray(
             key,
             next_dimension: &mut next_dimension,
             variance: Color::ZERO,
+            hints,
         };
         let local = shade_direct(
             world,
@@ -188,7 +196,7 @@ fn shade_direct(
     let normal = facing_normal(point.normal, ray.direction);
     let to_viewer = -ray.direction;
     let mut color = material.ambient * world.ambient;
-    for light in &world.lights {
+    for (light_index, light) in world.lights.iter().enumerate() {
         let to_light = light.position - point.position;
         // One decision for "is the light above this side of the surface",
         // shared with the shadow ray's origin offset.
@@ -212,6 +220,7 @@ fn shade_direct(
                 point,
                 normal,
                 light,
+                light_index,
                 light_direction,
                 sampler,
                 counts,
@@ -250,6 +259,8 @@ struct ShadowSampler<'a> {
     key: &'a SampleKey,
     next_dimension: &'a mut u32,
     variance: Color,
+    /// The last blocker per light (see [`TraceScratch`]).
+    hints: &'a mut [Option<u32>],
 }
 
 /// The fraction of `light` seen from the `side` (a unit normal) of
@@ -264,15 +275,21 @@ fn light_visibility(
     point: &SurfacePoint,
     side: DVec3,
     light: &Light,
+    light_index: usize,
     light_direction: DVec3,
     sampler: &mut ShadowSampler,
     counts: &mut RayCounts,
 ) -> VisibilityEstimate {
     counts.light_queries += 1;
+    let hint = &mut sampler.hints[light_index];
     let Some(ray_count) = settings.sampling.soft_shadow_rays else {
         counts.shadow += 1;
         let shadow_ray = point.spawn_ray_towards_from_side(light.position, side);
-        let fraction = if world.occluded(&shadow_ray) { 0.0 } else { 1.0 };
+        let fraction = if world.occluded_with_hint(&shadow_ray, hint) {
+            0.0
+        } else {
+            1.0
+        };
         return VisibilityEstimate {
             fraction,
             rays_cast: 1,
@@ -288,7 +305,7 @@ fn light_visibility(
             return true;
         }
         let shadow_ray = point.spawn_ray_towards_from_side(target, side);
-        world.occluded(&shadow_ray)
+        world.occluded_with_hint(&shadow_ray, hint)
     });
     counts.shadow += u64::from(estimate.rays_cast);
     estimate
