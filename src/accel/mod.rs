@@ -25,7 +25,7 @@ use linear::LinearScan;
 
 /// Scenes with at most this many bounded primitives use the linear scan
 /// under [`AcceleratorChoice::Auto`].
-pub const LINEAR_SCAN_LIMIT: usize = 6;
+pub const LINEAR_SCAN_LIMIT: usize = 8;
 
 /// Which accelerator a world should use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
