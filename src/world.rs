@@ -9,7 +9,9 @@
 
 use std::fmt;
 
-use crate::accel::{Accelerator, AcceleratorChoice, AcceleratorSummary, Primitive, SurfaceHit};
+use crate::accel::{
+    Accelerator, AcceleratorChoice, AcceleratorSummary, Primitive, SharedGeometry, SurfaceHit,
+};
 use crate::color::Color;
 use crate::geometry::ray::Ray;
 use crate::geometry::transform::Transform;
@@ -48,8 +50,8 @@ pub struct World {
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
     pub primitives: Vec<Primitive>,
-    /// Object-to-world transforms, one per object that has one.
-    pub transforms: Vec<Transform>,
+    /// Transforms, meshes and mesh material tables, stored once.
+    pub shared: SharedGeometry,
     pub elements: Vec<SceneElement>,
     /// Decoded image textures, each file once, only those a used material
     /// needs.
@@ -65,7 +67,7 @@ pub struct World {
 impl World {
     /// Builds the accelerator `choice` asks for (replacing any).
     pub fn build_accelerator(&mut self, choice: AcceleratorChoice) {
-        let (accelerator, summary) = Accelerator::build(choice, &mut self.primitives, &self.transforms);
+        let (accelerator, summary) = Accelerator::build(choice, &mut self.primitives, &self.shared);
         self.accelerator = accelerator;
         self.accelerator_summary = summary;
     }
@@ -73,10 +75,8 @@ impl World {
     /// The nearest hit along `ray` within `(0, ray.t_max)`.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
-        let (t, part, index) = self
-            .accelerator
-            .intersect(&self.primitives, &self.transforms, ray)?;
-        Some(self.primitives[index as usize].hit(index as usize, ray, t, part, &self.transforms))
+        let (t, part, index) = self.accelerator.intersect(&self.primitives, &self.shared, ray)?;
+        Some(self.primitives[index as usize].hit(index as usize, ray, t, part, &self.shared))
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.
@@ -91,12 +91,12 @@ impl World {
     #[inline]
     pub fn occluded_with_hint(&self, ray: &Ray, hint: &mut Option<u32>) -> bool {
         self.accelerator
-            .occluded(&self.primitives, &self.transforms, ray, hint)
+            .occluded(&self.primitives, &self.shared, ray, hint)
     }
 
     /// The object-to-world transform of a primitive, if it has one.
     pub fn transform_of(&self, primitive: usize) -> Option<&Transform> {
-        self.primitives[primitive].transform(&self.transforms)
+        self.primitives[primitive].transform(&self.shared)
     }
 
     /// The texture colour at a hit, filtered over `footprint` where the
@@ -110,10 +110,12 @@ impl World {
         match &material.texture {
             None => Color::ONE,
             Some(texture) => {
-                let uv = self.primitives[hit.primitive]
-                    .shape
-                    .part(hit.part)
-                    .texture_coordinates(hit.object_position);
+                let uv = hit.mesh_uv.unwrap_or_else(|| {
+                    self.primitives[hit.primitive]
+                        .shape
+                        .part(hit.part)
+                        .texture_coordinates(hit.object_position)
+                });
                 texture.evaluate(uv, footprint, &self.images)
             }
         }
@@ -126,7 +128,7 @@ impl World {
 
     /// The index of the material at a hit (caps may differ from surfaces).
     pub fn material_index(&self, hit: &SurfaceHit) -> usize {
-        self.primitives[hit.primitive].material_of_part(hit.part)
+        self.primitives[hit.primitive].material_of_part(hit.part, &self.shared)
     }
 
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {

@@ -13,6 +13,10 @@
 //! to its primitives: each leaf's primitives are then contiguous, and a
 //! leaf test reads one run of memory instead of scattered primitives.
 //!
+//! The tree is generic over what it holds: the world's primitives (the top
+//! level) and a mesh's triangles (each mesh's own, shared by its instances)
+//! use the same build and traversal, each with its own leaf test.
+//!
 //! **Build.** Primitives are binned by centroid into 16 bins along the
 //! longest axis of their centroids' box; the split with the smallest
 //! surface-area cost wins, and a node becomes a leaf when splitting would
@@ -28,10 +32,8 @@
 
 use glam::DVec3;
 
-use super::primitive::Primitive;
 use crate::geometry::bounds::PaddedBox;
 use crate::geometry::ray::Ray;
-use crate::geometry::transform::Transform;
 
 /// Most primitives in a leaf.
 pub const LEAF_SIZE: usize = 4;
@@ -77,21 +79,20 @@ pub struct Bvh {
     primitive_count: u32,
 }
 
-/// The nearest hit found so far: `(t, part, primitive)`.
-type Best = Option<(f64, u8, u32)>;
+/// The nearest hit found so far: `(t, part, item)`.
+type Best = Option<(f64, u32, u32)>;
 
 impl Bvh {
-    /// Builds the hierarchy over `primitives`, and the order the primitives
-    /// must be put in for it: `order[i]` is the index, before, of the
-    /// primitive that goes to position `i`.
-    pub fn build(primitives: &[Primitive], transforms: &[Transform]) -> (Bvh, Vec<u32>) {
-        let mut items = Vec::with_capacity(primitives.len());
+    /// Builds the hierarchy over items with the given world boxes (`None`
+    /// for unbounded ones), and the order the items must be put in for it:
+    /// `order[i]` is the index, before, of the item that goes to position
+    /// `i`. Bounded items come first, in leaf order; unbounded ones last.
+    pub fn build(boxes: impl ExactSizeIterator<Item = Option<(DVec3, DVec3)>>) -> (Bvh, Vec<u32>) {
+        let count = boxes.len();
+        let mut items = Vec::with_capacity(count);
         let mut unbounded = Vec::new();
-        for (index, primitive) in primitives.iter().enumerate() {
-            let bounds = primitive
-                .world_bounds(transforms)
-                .and_then(|(min, max)| PaddedBox::around(min, max));
-            match bounds {
+        for (index, bounds) in boxes.enumerate() {
+            match bounds.and_then(|(min, max)| PaddedBox::around(min, max)) {
                 Some(bounds) => items.push(Item {
                     bounds,
                     centroid: bounds.center(),
@@ -111,7 +112,7 @@ impl Bvh {
         let bvh = Bvh {
             nodes,
             first_unbounded,
-            primitive_count: primitives.len() as u32,
+            primitive_count: count as u32,
         };
         (bvh, order)
     }
@@ -121,27 +122,50 @@ impl Bvh {
         self.nodes.len()
     }
 
-    /// Bytes held by nodes and index lists.
+    /// Bytes held by the nodes.
     pub fn memory_bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<Node>()
     }
 
-    /// The nearest `(t, part, primitive)` along `ray` within `(0, ray.t_max)`.
-    pub fn intersect(&self, primitives: &[Primitive], transforms: &[Transform], ray: &Ray) -> Best {
+    /// The world box of the whole tree, if it has bounded items.
+    pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        let root = self.nodes.first()?;
+        Some((
+            DVec3::new(
+                f64::from(root.bounds.min[0]),
+                f64::from(root.bounds.min[1]),
+                f64::from(root.bounds.min[2]),
+            ),
+            DVec3::new(
+                f64::from(root.bounds.max[0]),
+                f64::from(root.bounds.max[1]),
+                f64::from(root.bounds.max[2]),
+            ),
+        ))
+    }
+
+    /// The nearest `(t, part, item)` along `ray` within `(0, ray.t_max)`.
+    /// `test(item, ray)` gives an item's nearest `(t, part)` within the
+    /// ray's `t_max`; of equal hits the one with the smaller `tie_key(item)`
+    /// wins.
+    pub fn nearest(
+        &self,
+        ray: &Ray,
+        mut test: impl FnMut(u32, &Ray) -> Option<(f64, u32)>,
+        tie_key: impl Fn(u32) -> u32,
+    ) -> Best {
         let mut best: Best = None;
-        let test = |index: u32, best: &mut Best| {
+        let mut visit = |index: u32, best: &mut Best| {
             let mut limited = *ray;
             if let Some((t, _, _)) = best {
                 // Just above the best t, so an equal hit is seen too.
                 limited.t_max = t.next_up();
             }
-            let primitive = &primitives[index as usize];
-            if let Some((t, part)) = primitive.nearest_hit(&limited, transforms) {
+            if let Some((t, part)) = test(index, &limited) {
                 let better = match best {
                     None => true,
                     Some((best_t, _, best_index)) => {
-                        t < *best_t
-                            || (t == *best_t && primitive.element < primitives[*best_index as usize].element)
+                        t < *best_t || (t == *best_t && tie_key(index) < tie_key(*best_index))
                     }
                 };
                 if better {
@@ -150,7 +174,7 @@ impl Bvh {
             }
         };
         for index in self.first_unbounded..self.primitive_count {
-            test(index, &mut best);
+            visit(index, &mut best);
         }
         if self.nodes.is_empty() {
             return best;
@@ -174,9 +198,9 @@ impl Bvh {
             }
             let node = &self.nodes[node_index as usize];
             if node.count > 0 {
-                let start = node.offset as usize;
-                for index in start..start + usize::from(node.count) {
-                    test(index as u32, &mut best);
+                let start = node.offset;
+                for index in start..start + u32::from(node.count) {
+                    visit(index, &mut best);
                 }
                 continue;
             }
@@ -212,17 +236,11 @@ impl Bvh {
         best
     }
 
-    /// Whether anything lies along `ray` within `(0, ray.t_max)`. `hint`
-    /// names a primitive likely to block (the last blocker of a series of
-    /// shadow rays), tested first; it is updated to the blocker found.
-    pub fn occluded(
-        &self,
-        primitives: &[Primitive],
-        transforms: &[Transform],
-        ray: &Ray,
-        hint: &mut Option<u32>,
-    ) -> bool {
-        let blocks = |index: u32| primitives[index as usize].nearest_hit(ray, transforms).is_some();
+    /// Whether any item blocks `ray` within `(0, ray.t_max)`, `blocks(item)`
+    /// telling. `hint` names an item likely to block (the last blocker of a
+    /// series of shadow rays), tested first; it is updated to the blocker
+    /// found.
+    pub fn any(&self, ray: &Ray, blocks: impl Fn(u32) -> bool, hint: &mut Option<u32>) -> bool {
         if let Some(index) = *hint
             && blocks(index)
         {
@@ -248,10 +266,10 @@ impl Bvh {
                 continue;
             }
             if node.count > 0 {
-                let start = node.offset as usize;
-                for index in start..start + usize::from(node.count) {
-                    if blocks(index as u32) {
-                        *hint = Some(index as u32);
+                let start = node.offset;
+                for index in start..start + u32::from(node.count) {
+                    if blocks(index) {
+                        *hint = Some(index);
                         return true;
                     }
                 }

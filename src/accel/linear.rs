@@ -4,10 +4,10 @@
 //! for scenes of a handful of primitives. Transformed primitives are first
 //! tested against a bounding sphere, so most rays skip the transform.
 
+use super::SharedGeometry;
 use super::primitive::Primitive;
 use crate::geometry::bounds::BoundingSphere;
 use crate::geometry::ray::Ray;
-use crate::geometry::transform::Transform;
 
 /// The scan's own data: a bounding sphere per transformed primitive.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -16,9 +16,9 @@ pub struct LinearScan {
 }
 
 impl LinearScan {
-    pub fn build(primitives: &[Primitive], transforms: &[Transform]) -> LinearScan {
+    pub fn build(primitives: &[Primitive], shared: &SharedGeometry) -> LinearScan {
         LinearScan {
-            bounds: primitives.iter().map(|p| p.bounding_sphere(transforms)).collect(),
+            bounds: primitives.iter().map(|p| p.bounding_sphere(shared)).collect(),
         }
     }
 
@@ -32,15 +32,15 @@ impl LinearScan {
         &self,
         index: usize,
         primitive: &Primitive,
-        transforms: &[Transform],
+        shared: &SharedGeometry,
         ray: &Ray,
-    ) -> Option<(f64, u8)> {
+    ) -> Option<(f64, u32)> {
         if let Some(Some(bound)) = self.bounds.get(index)
             && !bound.may_hit(ray)
         {
             return None;
         }
-        primitive.nearest_hit(ray, transforms)
+        primitive.nearest_hit(ray, shared)
     }
 
     /// The nearest `(t, part, primitive)` along `ray` within
@@ -48,13 +48,13 @@ impl LinearScan {
     pub fn intersect(
         &self,
         primitives: &[Primitive],
-        transforms: &[Transform],
+        shared: &SharedGeometry,
         ray: &Ray,
-    ) -> Option<(f64, u8, u32)> {
+    ) -> Option<(f64, u32, u32)> {
         let mut nearest = *ray;
         let mut winner = None;
         for (index, primitive) in primitives.iter().enumerate() {
-            if let Some((t, part)) = self.hit(index, primitive, transforms, &nearest) {
+            if let Some((t, part)) = self.hit(index, primitive, shared, &nearest) {
                 nearest.t_max = t;
                 winner = Some((t, part, index as u32));
             }
@@ -63,10 +63,10 @@ impl LinearScan {
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.
-    pub fn occluded(&self, primitives: &[Primitive], transforms: &[Transform], ray: &Ray) -> bool {
+    pub fn occluded(&self, primitives: &[Primitive], shared: &SharedGeometry, ray: &Ray) -> bool {
         primitives
             .iter()
             .enumerate()
-            .any(|(index, primitive)| self.hit(index, primitive, transforms, ray).is_some())
+            .any(|(index, primitive)| self.hit(index, primitive, shared, ray).is_some())
     }
 }

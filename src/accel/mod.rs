@@ -12,8 +12,10 @@
 
 pub mod bvh;
 pub mod linear;
+pub mod mesh;
 pub mod primitive;
 
+pub use mesh::TriangleMesh;
 pub use primitive::{Primitive, PrimitiveShape, SurfaceHit};
 
 use std::time::Instant;
@@ -22,6 +24,26 @@ use crate::geometry::ray::Ray;
 use crate::geometry::transform::Transform;
 use bvh::Bvh;
 use linear::LinearScan;
+
+/// What primitives refer to by index, stored once however many refer to
+/// it: transforms (one per object that has one), triangle meshes (one per
+/// file, whatever the number of instances) and the group-to-material
+/// tables of mesh instances.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SharedGeometry {
+    pub transforms: Vec<Transform>,
+    pub meshes: Vec<TriangleMesh>,
+    /// Per mapping mesh instance: for each group of its mesh, the material
+    /// it uses (`None`: the instance's own material).
+    pub group_materials: Vec<Vec<Option<u32>>>,
+}
+
+impl SharedGeometry {
+    /// Bytes held by the meshes.
+    pub fn mesh_memory_bytes(&self) -> usize {
+        self.meshes.iter().map(TriangleMesh::memory_bytes).sum()
+    }
+}
 
 /// Scenes with at most this many bounded primitives use the linear scan
 /// under [`AcceleratorChoice::Auto`].
@@ -65,11 +87,11 @@ impl Accelerator {
     pub fn build(
         choice: AcceleratorChoice,
         primitives: &mut Vec<Primitive>,
-        transforms: &[Transform],
+        shared: &SharedGeometry,
     ) -> (Accelerator, AcceleratorSummary) {
         let bounded = primitives
             .iter()
-            .filter(|p| p.shape.bounding_box().is_some())
+            .filter(|p| p.shape.bounding_box(shared).is_some())
             .count();
         let use_bvh = match choice {
             AcceleratorChoice::Auto => bounded > LINEAR_SCAN_LIMIT,
@@ -78,7 +100,7 @@ impl Accelerator {
         };
         let started = Instant::now();
         if !use_bvh {
-            let scan = LinearScan::build(primitives, transforms);
+            let scan = LinearScan::build(primitives, shared);
             let summary = AcceleratorSummary {
                 name: "linear",
                 nodes: 0,
@@ -87,7 +109,8 @@ impl Accelerator {
             };
             return (Accelerator::Linear(scan), summary);
         }
-        let (bvh, order) = Bvh::build(primitives, transforms);
+        let boxes: Vec<_> = primitives.iter().map(|p| p.world_bounds(shared)).collect();
+        let (bvh, order) = Bvh::build(boxes.into_iter());
         let mut taken: Vec<Option<Primitive>> = std::mem::take(primitives).into_iter().map(Some).collect();
         *primitives = order
             .iter()
@@ -107,13 +130,17 @@ impl Accelerator {
     pub fn intersect(
         &self,
         primitives: &[Primitive],
-        transforms: &[Transform],
+        shared: &SharedGeometry,
         ray: &Ray,
-    ) -> Option<(f64, u8, u32)> {
+    ) -> Option<(f64, u32, u32)> {
         match self {
             Accelerator::Unbuilt => None,
-            Accelerator::Linear(scan) => scan.intersect(primitives, transforms, ray),
-            Accelerator::Bvh(bvh) => bvh.intersect(primitives, transforms, ray),
+            Accelerator::Linear(scan) => scan.intersect(primitives, shared, ray),
+            Accelerator::Bvh(bvh) => bvh.nearest(
+                ray,
+                |index, limited| primitives[index as usize].nearest_hit(limited, shared),
+                |index| primitives[index as usize].element,
+            ),
         }
     }
 
@@ -123,14 +150,18 @@ impl Accelerator {
     pub fn occluded(
         &self,
         primitives: &[Primitive],
-        transforms: &[Transform],
+        shared: &SharedGeometry,
         ray: &Ray,
         hint: &mut Option<u32>,
     ) -> bool {
         match self {
             Accelerator::Unbuilt => false,
-            Accelerator::Linear(scan) => scan.occluded(primitives, transforms, ray),
-            Accelerator::Bvh(bvh) => bvh.occluded(primitives, transforms, ray, hint),
+            Accelerator::Linear(scan) => scan.occluded(primitives, shared, ray),
+            Accelerator::Bvh(bvh) => bvh.any(
+                ray,
+                |index| primitives[index as usize].nearest_hit(ray, shared).is_some(),
+                hint,
+            ),
         }
     }
 }

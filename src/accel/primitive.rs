@@ -14,6 +14,9 @@
 
 use glam::DVec3;
 
+use glam::DVec2;
+
+use super::SharedGeometry;
 use crate::geometry::bounds::BoundingSphere;
 use crate::geometry::ray::{Ray, SurfacePoint};
 use crate::geometry::shapes::{Disc, HyperboloidSurface, Shape};
@@ -27,19 +30,37 @@ pub enum PrimitiveShape {
     /// The report's compound hyperboloid: the surface (part 0) closed by a
     /// bottom cap at `y_min` (part 1) and a top cap at `y_max` (part 2).
     CappedHyperboloid(HyperboloidSurface),
+    /// An instance of a triangle mesh (an index into the shared meshes);
+    /// the part is the triangle.
+    Mesh(u32),
 }
 
 /// Part numbers of a capped hyperboloid.
-pub const SURFACE_PART: u8 = 0;
-pub const BOTTOM_CAP_PART: u8 = 1;
-pub const TOP_CAP_PART: u8 = 2;
+pub const SURFACE_PART: u32 = 0;
+pub const BOTTOM_CAP_PART: u32 = 1;
+pub const TOP_CAP_PART: u32 = 2;
 
 impl PrimitiveShape {
-    /// The shape of one part.
+    /// The analytic shape of one part; `None` for a mesh triangle.
     #[inline]
-    pub fn part(&self, part: u8) -> Shape {
+    pub fn analytic_part(&self, part: u32) -> Option<Shape> {
+        match self {
+            PrimitiveShape::Mesh(_) => None,
+            _ => Some(self.part(part)),
+        }
+    }
+
+    /// The shape of one part of an analytic primitive (a mesh's triangles
+    /// are not [`Shape`]s; a mesh answers a plane through its first
+    /// vertex, never used for intersection).
+    #[inline]
+    pub fn part(&self, part: u32) -> Shape {
         match self {
             PrimitiveShape::Single(shape) => *shape,
+            PrimitiveShape::Mesh(_) => Shape::Plane(crate::geometry::shapes::Plane {
+                point: DVec3::ZERO,
+                normal: DVec3::Y,
+            }),
             PrimitiveShape::CappedHyperboloid(surface) => match part {
                 SURFACE_PART => Shape::HyperboloidSurface(*surface),
                 BOTTOM_CAP_PART => Shape::Disc(Disc {
@@ -56,23 +77,17 @@ impl PrimitiveShape {
         }
     }
 
-    fn part_count(&self) -> u8 {
-        match self {
-            PrimitiveShape::Single(_) => 1,
-            PrimitiveShape::CappedHyperboloid(_) => 3,
-        }
-    }
-
-    /// The nearest part hit in `(0, ray.t_max)`, parts tried in order and a
-    /// later part kept only when strictly nearer.
+    /// The nearest part hit in `(0, ray.t_max)` by an object-space ray,
+    /// parts tried in order and a later part kept only when strictly
+    /// nearer.
     #[inline]
-    fn nearest_hit(&self, ray: &Ray) -> Option<(f64, u8)> {
+    fn nearest_hit(&self, ray: &Ray, shared: &SharedGeometry) -> Option<(f64, u32)> {
         match self {
             PrimitiveShape::Single(shape) => shape.nearest_hit_distance(ray).map(|t| (t, SURFACE_PART)),
             PrimitiveShape::CappedHyperboloid(_) => {
                 let mut limited = *ray;
                 let mut best = None;
-                for part in 0..self.part_count() {
+                for part in [SURFACE_PART, BOTTOM_CAP_PART, TOP_CAP_PART] {
                     if let Some(t) = self.part(part).nearest_hit_distance(&limited) {
                         limited.t_max = t;
                         best = Some((t, part));
@@ -80,26 +95,32 @@ impl PrimitiveShape {
                 }
                 best
             }
+            PrimitiveShape::Mesh(mesh) => shared.meshes[*mesh as usize].nearest_hit(ray),
         }
     }
 
     /// A sphere (centre, radius) enclosing the whole shape in object space;
     /// `None` for the unbounded plane.
-    pub fn bounding_sphere(&self) -> Option<(DVec3, f64)> {
+    pub fn bounding_sphere(&self, shared: &SharedGeometry) -> Option<(DVec3, f64)> {
         match self {
             PrimitiveShape::Single(shape) => shape.bounding_sphere(),
             PrimitiveShape::CappedHyperboloid(surface) => {
                 Shape::HyperboloidSurface(*surface).bounding_sphere()
+            }
+            PrimitiveShape::Mesh(_) => {
+                let (min, max) = self.bounding_box(shared)?;
+                Some((0.5 * (min + max), 0.5 * (max - min).length()))
             }
         }
     }
 
     /// An axis-aligned box `(min, max)` around the shape in object space;
     /// `None` for the unbounded plane.
-    pub fn bounding_box(&self) -> Option<(DVec3, DVec3)> {
+    pub fn bounding_box(&self, shared: &SharedGeometry) -> Option<(DVec3, DVec3)> {
         match self {
             PrimitiveShape::Single(shape) => shape.bounding_box(),
             PrimitiveShape::CappedHyperboloid(surface) => Shape::HyperboloidSurface(*surface).bounding_box(),
+            PrimitiveShape::Mesh(mesh) => shared.meshes[*mesh as usize].bounds(),
         }
     }
 }
@@ -113,7 +134,9 @@ pub struct Primitive {
     pub transform: Option<u32>,
     /// Material of part 0 (and of every part of a single shape).
     pub material: u32,
-    /// Material of a capped hyperboloid's caps.
+    /// Material of a capped hyperboloid's caps; for a mesh instance that
+    /// maps its groups to materials, the index of its table in
+    /// [`SharedGeometry::group_materials`] (`u32::MAX` without one).
     pub cap_material: u32,
     /// Index into the world's elements (where in the file it came from).
     pub element: u32,
@@ -132,8 +155,12 @@ pub struct SurfaceHit {
     pub object_position: DVec3,
     /// Index of the primitive hit.
     pub primitive: usize,
-    /// Which part of a compound primitive was hit (0 for a single shape).
-    pub part: u8,
+    /// Which part of a compound primitive was hit (0 for a single shape,
+    /// the triangle for a mesh).
+    pub part: u32,
+    /// Texture coordinates interpolated on a mesh (analytic shapes map
+    /// `object_position` instead).
+    pub mesh_uv: Option<DVec2>,
 }
 
 impl Primitive {
@@ -157,9 +184,9 @@ impl Primitive {
     /// A world-space sphere around a transformed bounded primitive, for a
     /// quick test before the ray transform; `None` when untransformed or
     /// unbounded.
-    pub fn bounding_sphere(&self, transforms: &[Transform]) -> Option<BoundingSphere> {
-        let t = self.transform(transforms)?;
-        let (center, radius) = self.shape.bounding_sphere()?;
+    pub fn bounding_sphere(&self, shared: &SharedGeometry) -> Option<BoundingSphere> {
+        let t = self.transform(shared)?;
+        let (center, radius) = self.shape.bounding_sphere(shared)?;
         Some(BoundingSphere::with_margin(
             t.point_to_world(center),
             t.length_bound_to_world(radius),
@@ -168,37 +195,46 @@ impl Primitive {
 
     /// The material of a part.
     #[inline]
-    pub fn material_of_part(&self, part: u8) -> usize {
-        if part == SURFACE_PART {
-            self.material as usize
-        } else {
-            self.cap_material as usize
+    pub fn material_of_part(&self, part: u32, shared: &SharedGeometry) -> usize {
+        match self.shape {
+            PrimitiveShape::Mesh(mesh) => {
+                let table = shared.group_materials.get(self.cap_material as usize);
+                let group = shared.meshes[mesh as usize].triangle_groups[part as usize];
+                table
+                    .and_then(|t| t.get(usize::from(group)).copied().flatten())
+                    .unwrap_or(self.material) as usize
+            }
+            _ if part == SURFACE_PART => self.material as usize,
+            _ => self.cap_material as usize,
         }
     }
 
     /// The transform from object to world space, if any.
     #[inline]
-    pub fn transform<'t>(&self, transforms: &'t [Transform]) -> Option<&'t Transform> {
-        self.transform.map(|index| &transforms[index as usize])
+    pub fn transform<'t>(&self, shared: &'t SharedGeometry) -> Option<&'t Transform> {
+        self.transform.map(|index| &shared.transforms[index as usize])
     }
 
     /// The nearest `(t, part)` in `(0, ray.t_max)` where the world-space
     /// ray meets the primitive.
     #[inline]
-    pub fn nearest_hit(&self, ray: &Ray, transforms: &[Transform]) -> Option<(f64, u8)> {
-        match self.transform(transforms) {
-            None => self.shape.nearest_hit(ray),
-            Some(transform) => self.shape.nearest_hit(&transform.ray_to_object(ray)),
+    pub fn nearest_hit(&self, ray: &Ray, shared: &SharedGeometry) -> Option<(f64, u32)> {
+        match self.transform(shared) {
+            None => self.shape.nearest_hit(ray, shared),
+            Some(transform) => self.shape.nearest_hit(&transform.ray_to_object(ray), shared),
         }
     }
 
     /// Where the world-space ray meets one part of the primitive (no bound
     /// test): the parameter in `(0, ray.t_max)`.
-    pub fn part_hit(&self, ray: &Ray, part: u8, transforms: &[Transform]) -> Option<f64> {
-        let shape = self.shape.part(part);
-        match self.transform(transforms) {
-            None => shape.nearest_hit_distance(ray),
-            Some(transform) => shape.nearest_hit_distance(&transform.ray_to_object(ray)),
+    pub fn part_hit(&self, ray: &Ray, part: u32, shared: &SharedGeometry) -> Option<f64> {
+        let local = match self.transform(shared) {
+            None => *ray,
+            Some(transform) => transform.ray_to_object(ray),
+        };
+        match self.shape {
+            PrimitiveShape::Mesh(mesh) => shared.meshes[mesh as usize].triangle_hit(&local, part),
+            _ => self.shape.part(part).nearest_hit_distance(&local),
         }
     }
 
@@ -208,45 +244,59 @@ impl Primitive {
         &self,
         ray: &Ray,
         t: f64,
-        part: u8,
-        transforms: &[Transform],
-    ) -> (SurfacePoint, DVec3) {
-        let shape = self.shape.part(part);
-        match self.transform(transforms) {
+        part: u32,
+        shared: &SharedGeometry,
+    ) -> (SurfacePoint, DVec3, Option<DVec2>) {
+        let local_surface = |local_ray: &Ray| match self.shape {
+            PrimitiveShape::Mesh(mesh) => {
+                let (point, uv) = shared.meshes[mesh as usize].surface_point(local_ray, part);
+                (point, Some(uv))
+            }
+            _ => (self.shape.part(part).surface_point(local_ray, t), None),
+        };
+        match self.transform(shared) {
             None => {
-                let point = shape.surface_point(ray, t);
-                (point, point.position)
+                let (point, uv) = local_surface(ray);
+                (point, point.position, uv)
             }
             Some(transform) => {
-                let local = shape.surface_point(&transform.ray_to_object(ray), t);
+                let (local, uv) = local_surface(&transform.ray_to_object(ray));
                 let position = transform.point_to_world(local.position);
+                let normal = transform.normal_to_world(local.normal);
+                let shading_normal = if local.shading_normal == local.normal {
+                    normal
+                } else {
+                    transform.normal_to_world(local.shading_normal)
+                };
                 let world = SurfacePoint {
                     position,
-                    normal: transform.normal_to_world(local.normal),
+                    normal,
+                    shading_normal,
                     error_bound: transform.error_bound_to_world(local.error_bound, position),
                 };
-                (world, local.position)
+                (world, local.position, uv)
             }
         }
     }
 
     /// The full hit at `(t, part)`.
-    pub fn hit(&self, index: usize, ray: &Ray, t: f64, part: u8, transforms: &[Transform]) -> SurfaceHit {
-        let (point, object_position) = self.surface_point(ray, t, part, transforms);
+    pub fn hit(&self, index: usize, ray: &Ray, t: f64, part: u32, shared: &SharedGeometry) -> SurfaceHit {
+        let (point, object_position, mesh_uv) = self.surface_point(ray, t, part, shared);
         SurfaceHit {
             distance: t,
             point,
             object_position,
             primitive: index,
             part,
+            mesh_uv,
         }
     }
 
     /// A world-space axis-aligned box around the primitive, or `None` when
     /// it is unbounded.
-    pub fn world_bounds(&self, transforms: &[Transform]) -> Option<(DVec3, DVec3)> {
-        let (min, max) = self.shape.bounding_box()?;
-        match self.transform(transforms) {
+    pub fn world_bounds(&self, shared: &SharedGeometry) -> Option<(DVec3, DVec3)> {
+        let (min, max) = self.shape.bounding_box(shared)?;
+        match self.transform(shared) {
             None => Some((min, max)),
             Some(transform) => {
                 let mut world_min = DVec3::splat(f64::INFINITY);

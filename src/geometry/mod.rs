@@ -12,6 +12,7 @@
 //! - [`transform`]: object-from-world maps, inverted once at load.
 //! - [`bounds`]: conservative bounding volumes.
 //! - [`shapes`]: where a new shape goes (see `docs/architecture.md`).
+//! - [`triangle`]: watertight ray/triangle intersection for meshes.
 
 pub mod bounds;
 pub mod math;
@@ -19,3 +20,4 @@ pub mod quadratic;
 pub mod ray;
 pub mod shapes;
 pub mod transform;
+pub mod triangle;

@@ -73,8 +73,12 @@ pub fn position_error_bound(magnitude: f64) -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfacePoint {
     pub position: DVec3,
-    /// Unit normal; for closed shapes it points out of the enclosed volume.
+    /// Unit geometric normal; for closed shapes it points out of the
+    /// enclosed volume. Every side decision uses it.
     pub normal: DVec3,
+    /// Unit normal for shading, on the same side as `normal`: an
+    /// interpolated vertex normal on a smooth mesh, `normal` elsewhere.
+    pub shading_normal: DVec3,
     /// Bound on the absolute error of each coordinate of `position`.
     pub error_bound: f64,
 }
@@ -157,6 +161,7 @@ mod tests {
         let point = SurfacePoint {
             position: DVec3::new(0.0, 1.0, 0.0),
             normal: DVec3::Y,
+            shading_normal: DVec3::Y,
             error_bound: 1e-10,
         };
         assert!(point.offset_origin(DVec3::Y).y > 1.0);
@@ -168,6 +173,7 @@ mod tests {
         let point = SurfacePoint {
             position: DVec3::ZERO,
             normal: DVec3::Y,
+            shading_normal: DVec3::Y,
             error_bound: 1e-12,
         };
         let ray = point.spawn_ray_towards(DVec3::new(0.0, 2.0, 0.0));

@@ -14,7 +14,7 @@
 
 use glam::DVec3;
 
-use crate::accel::SurfaceHit;
+use crate::accel::{PrimitiveShape, SurfaceHit};
 use crate::geometry::ray::{Ray, RayDifferential};
 use crate::shading::fresnel::{reflect, refracted_cosine};
 use crate::shading::texture::UvFootprint;
@@ -56,13 +56,8 @@ pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferenti
         } else {
             let ray = Ray::new(origin, direction);
             primitive
-                .part_hit(&ray, hit.part, &world.transforms)
-                .map(|t| {
-                    primitive
-                        .surface_point(&ray, t, hit.part, &world.transforms)
-                        .0
-                        .normal
-                })
+                .part_hit(&ray, hit.part, &world.shared)
+                .map(|t| primitive.surface_point(&ray, t, hit.part, &world.shared).0.normal)
                 .map_or(normal, |n| if n.dot(normal) < 0.0 { -n } else { n })
         };
         Some(OffsetHit {
@@ -79,16 +74,25 @@ pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferenti
 /// The change of the hit primitive's texture coordinates towards the two
 /// offset hits.
 pub fn uv_footprint(world: &World, hit: &SurfaceHit, offsets: &OffsetHits) -> UvFootprint {
-    let shape = world.primitives[hit.primitive].shape.part(hit.part);
+    let primitive = &world.primitives[hit.primitive];
     let transform = world.transform_of(hit.primitive);
     let to_object = |p: DVec3| match transform {
         Some(transform) => transform.point_to_object(p),
         None => p,
     };
-    let uv = shape.texture_coordinates(hit.object_position);
-    let periodic = shape.texture_u_is_periodic();
+    // Texture coordinates of an object-space point on (the plane of) the
+    // part that was hit.
+    let uv_at = |p: DVec3| match primitive.shape {
+        PrimitiveShape::Mesh(mesh) => world.shared.meshes[mesh as usize].uv_at(hit.part, p),
+        _ => primitive.shape.part(hit.part).texture_coordinates(p),
+    };
+    let uv = hit.mesh_uv.unwrap_or_else(|| uv_at(hit.object_position));
+    let periodic = primitive
+        .shape
+        .analytic_part(hit.part)
+        .is_some_and(|shape| shape.texture_u_is_periodic());
     let difference = |p: DVec3| {
-        let mut d = shape.texture_coordinates(to_object(p)) - uv;
+        let mut d = uv_at(to_object(p)) - uv;
         if periodic {
             d.x -= d.x.round();
         }

@@ -84,6 +84,7 @@ impl HyperboloidSurface {
         SurfacePoint {
             position,
             normal,
+            shading_normal: normal,
             error_bound: position_error_bound(max_abs_component(position) + self.waist_radius),
         }
     }

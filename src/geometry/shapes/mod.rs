@@ -152,6 +152,7 @@ pub(crate) fn point_on_plane(ray: &Ray, t: f64, point: glam::DVec3, normal: glam
     SurfacePoint {
         position,
         normal,
+        shading_normal: normal,
         error_bound: crate::geometry::ray::position_error_bound(magnitude),
     }
 }

@@ -42,6 +42,7 @@ impl Sphere {
         SurfacePoint {
             position: self.center + normal * self.radius,
             normal,
+            shading_normal: normal,
             error_bound: position_error_bound(max_abs_component(self.center) + self.radius),
         }
     }

@@ -31,7 +31,7 @@ use super::assets::AssetRequests;
 use super::description::{ObjectDescription, SceneDescription, Triple};
 use super::diagnostics::{Diagnostic, Severity};
 use super::source_map::SourceMap;
-use crate::accel::{Accelerator, AcceleratorChoice, AcceleratorSummary};
+use crate::accel::{Accelerator, AcceleratorChoice, AcceleratorSummary, SharedGeometry};
 use crate::color::Color;
 use crate::render::RenderSettings;
 use crate::sampling::SamplerKind;
@@ -269,7 +269,10 @@ impl Validator<'_> {
             needs_footprints,
             lights,
             primitives,
-            transforms,
+            shared: SharedGeometry {
+                transforms,
+                ..SharedGeometry::default()
+            },
             elements,
             images: Vec::new(),
             accelerator: Accelerator::default(),
@@ -326,7 +329,11 @@ mod tests {
             matches!(primitive.shape.part(1), Shape::Disc(_))
                 && matches!(primitive.shape.part(2), Shape::Disc(_))
         );
-        assert_ne!(primitive.material_of_part(0), primitive.material_of_part(1));
+        let shared = &loaded.world.shared;
+        assert_ne!(
+            primitive.material_of_part(0, shared),
+            primitive.material_of_part(1, shared)
+        );
         assert_eq!(loaded.world.materials.len(), 2);
     }
 
