@@ -171,6 +171,27 @@ pub fn trace_camera_ray(
 }
 
 /// The normal on the side the ray arrived from.
+/// The point's shading normal turned to the side of the geometric normal
+/// `side` (the side the ray arrived from).
+fn shading_normal_on_side(point: &SurfacePoint, side: DVec3) -> DVec3 {
+    if point.shading_normal.dot(side) < 0.0 {
+        -point.shading_normal
+    } else {
+        point.shading_normal
+    }
+}
+
+/// The mirror direction about the shading normal, or about the geometric
+/// normal where a smooth normal would send it below the surface.
+fn reflect_on_side(direction: DVec3, shading: DVec3, side: DVec3) -> DVec3 {
+    let reflected = reflect(direction, shading);
+    if reflected.dot(side) > 0.0 || shading == side {
+        reflected
+    } else {
+        reflect(direction, side)
+    }
+}
+
 fn facing_normal(normal: DVec3, incoming: DVec3) -> DVec3 {
     if normal.dot(incoming) < 0.0 {
         normal
@@ -193,14 +214,17 @@ fn shade_direct(
     counts: &mut RayCounts,
 ) -> Color {
     let point = &hit.point;
-    let normal = facing_normal(point.normal, ray.direction);
+    // Sides are decided on the geometric normal; shading uses the shading
+    // normal turned to the same side (they are one on analytic shapes).
+    let side = facing_normal(point.normal, ray.direction);
+    let normal = shading_normal_on_side(point, side);
     let to_viewer = -ray.direction;
     let mut color = material.ambient * world.ambient;
     for (light_index, light) in world.lights.iter().enumerate() {
         let to_light = light.position - point.position;
         // One decision for "is the light above this side of the surface",
         // shared with the shadow ray's origin offset.
-        if point.side_towards(to_light) != normal {
+        if point.side_towards(to_light) != side {
             continue;
         }
         let distance = to_light.length();
@@ -218,7 +242,7 @@ fn shade_direct(
                 world,
                 settings,
                 point,
-                normal,
+                side,
                 light,
                 light_index,
                 light_direction,
@@ -416,7 +440,8 @@ fn spawn_secondary_rays(
     match material.refractive_index {
         Some(index) if settings.mode.reflection || settings.mode.refraction => {
             let entering = direction.dot(hit.point.normal) < 0.0;
-            let normal = facing_normal(hit.point.normal, direction);
+            let side = facing_normal(hit.point.normal, direction);
+            let normal = shading_normal_on_side(&hit.point, side);
             if !primitive.encloses_volume {
                 // An open surface has no inside: it is a thin sheet whose
                 // two faces reflect the Fresnel share with every internal
@@ -428,7 +453,7 @@ fn spawn_secondary_rays(
                     let share = Color::splat(reflectance);
                     push(
                         pending,
-                        reflect(direction, normal),
+                        reflect_on_side(direction, normal, side),
                         share,
                         RayKind::Reflection,
                         parent.media,
@@ -476,7 +501,7 @@ fn spawn_secondary_rays(
             if settings.mode.reflection {
                 push(
                     pending,
-                    reflect(direction, normal),
+                    reflect_on_side(direction, normal, side),
                     Color::splat(reflectance),
                     RayKind::Reflection,
                     parent.media,
@@ -487,8 +512,17 @@ fn spawn_secondary_rays(
             if settings.mode.refraction
                 && let Some(cos_refracted) = refracted_cosine(cos_incident, eta_ratio)
             {
-                let refracted =
+                let mut refracted =
                     (direction * eta_ratio + normal * (eta_ratio * cos_incident - cos_refracted)).normalize();
+                // A smooth normal must not send the refracted ray back out
+                // of the side it came from; the geometric normal decides.
+                if normal != side && refracted.dot(side) >= 0.0 {
+                    let cos_geometric = (-direction.dot(side)).clamp(0.0, 1.0);
+                    if let Some(cos_t) = refracted_cosine(cos_geometric, eta_ratio) {
+                        refracted =
+                            (direction * eta_ratio + side * (eta_ratio * cos_geometric - cos_t)).normalize();
+                    }
+                }
                 push(
                     pending,
                     refracted,
@@ -507,10 +541,11 @@ fn spawn_secondary_rays(
             } else {
                 material.reflection_falloff
             };
-            let normal = facing_normal(hit.point.normal, direction);
+            let side = facing_normal(hit.point.normal, direction);
+            let normal = shading_normal_on_side(&hit.point, side);
             push(
                 pending,
-                reflect(direction, normal),
+                reflect_on_side(direction, normal, side),
                 Color::splat(material.reflectivity),
                 RayKind::Reflection,
                 parent.media,

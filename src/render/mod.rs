@@ -16,7 +16,7 @@ pub mod settings;
 pub mod stats;
 
 pub use settings::{RenderMode, RenderSettings, SamplingSettings};
-pub use stats::{NoiseEstimate, RenderStats, TextureMemory};
+pub use stats::{MeshMemory, NoiseEstimate, RenderStats, TextureMemory};
 
 use crate::color::Color;
 use crate::film::Framebuffer;
@@ -145,6 +145,16 @@ pub fn render(
             bytes: world.texture_memory_bytes(),
         },
         accelerator: world.accelerator_summary,
+        meshes: MeshMemory {
+            meshes: world.shared.meshes.len(),
+            instances: world
+                .primitives
+                .iter()
+                .filter(|p| matches!(p.shape, crate::accel::PrimitiveShape::Mesh(_)))
+                .count(),
+            triangles: world.shared.meshes.iter().map(|m| m.triangles.len()).sum(),
+            bytes: world.shared.mesh_memory_bytes(),
+        },
     };
     Ok((
         Framebuffer {

@@ -22,6 +22,18 @@ pub struct RenderStats {
     pub textures: TextureMemory,
     /// The accelerator the world's ray queries use, built at load.
     pub accelerator: AcceleratorSummary,
+    /// Triangle meshes the world holds (each once, however many instances).
+    pub meshes: MeshMemory,
+}
+
+/// Triangle meshes of a world: distinct meshes, instances, triangles and
+/// bytes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MeshMemory {
+    pub meshes: usize,
+    pub instances: usize,
+    pub triangles: usize,
+    pub bytes: usize,
 }
 
 /// Decoded texture memory of a world.
@@ -98,6 +110,16 @@ impl fmt::Display for RenderStats {
                 "; 1 spp, noise (RMS standard error, from shadow-ray variance) {noise:.5}"
             )?,
             NoiseEstimate::Deterministic => f.write_str("; 1 spp, noise 0 (nothing sampled at random)")?,
+        }
+        if self.meshes.meshes > 0 {
+            write!(
+                f,
+                "; meshes: {} ({} triangles, {:.1} KiB) for {} instances",
+                self.meshes.meshes,
+                self.meshes.triangles,
+                self.meshes.bytes as f64 / 1024.0,
+                self.meshes.instances
+            )?;
         }
         if self.accelerator.name == "bvh" {
             write!(

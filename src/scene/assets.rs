@@ -12,7 +12,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::diagnostics::{Diagnostic, Severity};
+use super::obj::read_obj;
 use super::source_map::SourceMap;
+use crate::accel::PrimitiveShape;
 use crate::color::srgb_to_linear;
 use crate::shading::texture::{ImageTexture, Pattern};
 use crate::world::World;
@@ -34,6 +36,21 @@ struct UnusedImage {
     material: String,
 }
 
+/// A mesh some object needs: one per `Mesh` object (instances of one file
+/// share the mesh the asset pass reads).
+#[derive(Clone, Debug, PartialEq)]
+struct MeshRequest {
+    file: PathBuf,
+    /// The element path of the object's `path` field.
+    element_path: String,
+    smooth: bool,
+    /// The primitive the object became, to receive the mesh.
+    primitive: u32,
+    /// Group names of the file mapped to materials, with the element path
+    /// of each entry.
+    group_materials: Vec<(String, u32, String)>,
+}
+
 /// The files validation found the scene needs.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AssetRequests {
@@ -42,6 +59,7 @@ pub struct AssetRequests {
     images: Vec<ImageRequest>,
     image_by_file: BTreeMap<PathBuf, usize>,
     unused_images: Vec<UnusedImage>,
+    meshes: Vec<MeshRequest>,
 }
 
 impl AssetRequests {
@@ -81,9 +99,29 @@ impl AssetRequests {
         });
     }
 
+    /// Requests the mesh at `path` for the primitive `primitive`; returns
+    /// the request's index (a placeholder mesh index until the asset pass).
+    pub fn request_mesh(
+        &mut self,
+        path: &str,
+        element_path: &str,
+        smooth: bool,
+        primitive: u32,
+        group_materials: Vec<(String, u32, String)>,
+    ) -> u32 {
+        self.meshes.push(MeshRequest {
+            file: self.base_directory.join(path),
+            element_path: element_path.to_string(),
+            smooth,
+            primitive,
+            group_materials,
+        });
+        self.meshes.len() as u32 - 1
+    }
+
     /// Whether the scene needs no files.
     pub fn is_empty(&self) -> bool {
-        self.images.is_empty()
+        self.images.is_empty() && self.meshes.is_empty()
     }
 }
 
@@ -138,6 +176,7 @@ pub fn load_assets(
             *image = image_of_request[*image];
         }
     }
+    load_meshes(requests, world, &mut report);
     for unused in &requests.unused_images {
         if !unused.file.is_file() {
             report(
@@ -150,6 +189,83 @@ pub fn load_assets(
                 ),
             );
         }
+    }
+}
+
+/// Reads each requested mesh file once (per smoothing choice) and gives
+/// every instance its mesh, closedness and group materials.
+fn load_meshes(requests: &AssetRequests, world: &mut World, report: &mut impl FnMut(Severity, &str, String)) {
+    let mut mesh_by_file: BTreeMap<(PathBuf, bool), Option<(u32, bool)>> = BTreeMap::new();
+    for request in &requests.meshes {
+        let key = (
+            std::fs::canonicalize(&request.file).unwrap_or_else(|_| request.file.clone()),
+            request.smooth,
+        );
+        let loaded = match mesh_by_file.get(&key) {
+            Some(loaded) => *loaded,
+            None => {
+                let loaded = match read_obj(&request.file, request.smooth) {
+                    Ok(read) => {
+                        if read.dropped.total() > 0 {
+                            let d = read.dropped;
+                            report(
+                                Severity::Warning,
+                                &request.element_path,
+                                format!(
+                                    "mesh {}: dropped {} unusable triangles ({} with a vertex index out of range, {} with a non-finite coordinate, {} of zero area)",
+                                    request.file.display(),
+                                    d.total(),
+                                    d.out_of_range,
+                                    d.non_finite,
+                                    d.zero_area
+                                ),
+                            );
+                        }
+                        world.shared.meshes.push(read.mesh);
+                        Some((world.shared.meshes.len() as u32 - 1, read.closed))
+                    }
+                    Err(reason) => {
+                        report(
+                            Severity::Error,
+                            &request.element_path,
+                            format!("cannot use mesh {}: {reason}", request.file.display()),
+                        );
+                        None
+                    }
+                };
+                mesh_by_file.insert(key, loaded);
+                loaded
+            }
+        };
+        let Some((mesh, closed)) = loaded else {
+            continue;
+        };
+        let table = if request.group_materials.is_empty() {
+            u32::MAX
+        } else {
+            let names = &world.shared.meshes[mesh as usize].group_names;
+            let mut table = vec![None; names.len()];
+            for (group, material, entry) in &request.group_materials {
+                match names.iter().position(|name| name == group) {
+                    Some(index) => table[index] = Some(*material),
+                    None => report(
+                        Severity::Warning,
+                        entry,
+                        format!(
+                            "mesh {} has no object or group \"{group}\" (it has {}); the entry does nothing",
+                            request.file.display(),
+                            names.join(", ")
+                        ),
+                    ),
+                }
+            }
+            world.shared.group_materials.push(table);
+            world.shared.group_materials.len() as u32 - 1
+        };
+        let primitive = &mut world.primitives[request.primitive as usize];
+        primitive.shape = PrimitiveShape::Mesh(mesh);
+        primitive.encloses_volume = closed;
+        primitive.cap_material = table;
     }
 }
 

@@ -18,6 +18,7 @@
 pub mod assets;
 pub mod description;
 pub mod diagnostics;
+pub mod obj;
 pub mod source_map;
 pub mod validate;
 

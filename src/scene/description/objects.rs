@@ -14,7 +14,32 @@ pub enum ObjectDescription {
     Rectangle(RectangleDescription),
     Disc(DiscDescription),
     Hyperboloid(HyperboloidDescription),
+    Mesh(MeshDescription),
     Group(GroupDescription),
+}
+
+/// A triangle mesh from an OBJ file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDescription {
+    /// The OBJ file, relative to the scene file's folder (or absolute).
+    pub path: String,
+    /// Interpolate vertex normals (from the file, or computed) for smooth
+    /// shading; `false` shades each triangle flat.
+    #[serde(default = "yes")]
+    pub smooth: bool,
+    /// The OBJ's object or group names mapped to rtx materials; groups not
+    /// named use `material`.
+    #[serde(default)]
+    pub materials: std::collections::BTreeMap<String, String>,
+    #[serde(default)]
+    pub material: Option<String>,
+    #[serde(default)]
+    pub transform: Option<Box<TransformDescription>>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -3,7 +3,7 @@
 //! report's compound: the surface plus, with `caps`, two discs.
 
 use super::materials::MaterialTable;
-use super::{Validator, field};
+use super::{PathText, Validator, field};
 use crate::accel::{Primitive, PrimitiveShape};
 use crate::geometry::shapes::{Disc, HyperboloidSurface, Plane, Rectangle, Shape, Sphere};
 use crate::geometry::transform::Transform;
@@ -39,6 +39,7 @@ impl Validator<'_> {
             ObjectDescription::Rectangle(d) => (&d.material, d.transform.as_ref()),
             ObjectDescription::Disc(d) => (&d.material, d.transform.as_ref()),
             ObjectDescription::Hyperboloid(d) => (&d.material, d.transform.as_ref()),
+            ObjectDescription::Mesh(d) => (&d.material, d.transform.as_ref()),
             ObjectDescription::Group(d) => (&d.material, d.transform.as_ref()),
         };
         let Ok(transform) = self.transform(transform_description.map(|t| &**t), path, parent_transform)
@@ -159,6 +160,25 @@ impl Validator<'_> {
                     let shape = PrimitiveShape::Single(Shape::HyperboloidSurface(surface));
                     Some((shape, false, material))
                 }
+            }
+            ObjectDescription::Mesh(d) => {
+                // Materials of the OBJ's groups, checked now; the file's
+                // groups are known only once the asset pass reads it.
+                let mut group_materials = Vec::new();
+                for (group, name) in &d.materials {
+                    let entry = format!("{}.materials.{group}", path);
+                    let index = self.material(name, entry.as_str(), context.materials, context.assets);
+                    group_materials.push((group.clone(), index as u32, entry));
+                }
+                let request = context.assets.request_mesh(
+                    &d.path,
+                    &field(path, "path").text(),
+                    d.smooth,
+                    context.primitives.len() as u32,
+                    group_materials,
+                );
+                // The mesh index and closedness are filled in by the asset pass.
+                Some((PrimitiveShape::Mesh(request), false, material))
             }
             ObjectDescription::Group(_) => unreachable!("groups return above"),
         };
