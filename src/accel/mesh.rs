@@ -33,6 +33,8 @@ pub struct TriangleMesh {
     pub triangle_groups: Vec<u16>,
     /// Group names, indexed by `triangle_groups`.
     pub group_names: Vec<String>,
+    /// Seconds the BVH took to build.
+    pub build_seconds: f64,
     bvh: Bvh,
 }
 
@@ -49,6 +51,7 @@ impl TriangleMesh {
         triangle_groups: Vec<u16>,
         group_names: Vec<String>,
     ) -> TriangleMesh {
+        let started = std::time::Instant::now();
         let boxes = triangles.iter().map(|t| {
             let [a, b, c] = t.map(|i| positions[i as usize]);
             Some((a.min(b).min(c), a.max(b).max(c)))
@@ -64,6 +67,7 @@ impl TriangleMesh {
             triangles: triangles_in_order,
             triangle_groups: groups_in_order,
             group_names,
+            build_seconds: started.elapsed().as_secs_f64(),
             bvh,
         }
     }

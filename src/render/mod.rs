@@ -154,6 +154,7 @@ pub fn render(
                 .count(),
             triangles: world.shared.meshes.iter().map(|m| m.triangles.len()).sum(),
             bytes: world.shared.mesh_memory_bytes(),
+            build_seconds: world.shared.meshes.iter().map(|m| m.build_seconds).sum(),
         },
     };
     Ok((

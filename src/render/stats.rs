@@ -28,12 +28,14 @@ pub struct RenderStats {
 
 /// Triangle meshes of a world: distinct meshes, instances, triangles and
 /// bytes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MeshMemory {
     pub meshes: usize,
     pub instances: usize,
     pub triangles: usize,
     pub bytes: usize,
+    /// Seconds their BVHs took to build, in all.
+    pub build_seconds: f64,
 }
 
 /// Decoded texture memory of a world.
@@ -114,10 +116,11 @@ impl fmt::Display for RenderStats {
         if self.meshes.meshes > 0 {
             write!(
                 f,
-                "; meshes: {} ({} triangles, {:.1} KiB) for {} instances",
+                "; meshes: {} ({} triangles, {:.1} KiB, BVH built in {:.3} s) for {} instances",
                 self.meshes.meshes,
                 self.meshes.triangles,
                 self.meshes.bytes as f64 / 1024.0,
+                self.meshes.build_seconds,
                 self.meshes.instances
             )?;
         }
