@@ -242,7 +242,7 @@ fn exit_status(error: &anyhow::Error) -> u8 {
 }
 
 fn print_warnings(loaded: &LoadedScene) {
-    for warning in &loaded.warnings {
+    for warning in rtx::scene::diagnostics::collapse_repeats(&loaded.warnings) {
         eprintln!("{warning}");
     }
 }
@@ -371,6 +371,14 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
 }
 
 fn run_converge(args: ConvergeArgs) -> anyhow::Result<()> {
+    // Refuse an unwritable --out before the (long) sweep.
+    std::fs::create_dir_all(&args.out)
+        .and_then(|()| {
+            let probe = args.out.join(".rtx-write-check");
+            std::fs::write(&probe, b"")?;
+            std::fs::remove_file(&probe)
+        })
+        .with_context(|| format!("cannot write to --out {}", args.out.display()))?;
     let overrides = SceneOverrides {
         width: args.width,
         height: args.height,

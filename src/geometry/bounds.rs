@@ -14,7 +14,7 @@ pub struct BoundingSphere {
 }
 
 /// Relative margin on a bound; far above any rounding in it.
-const BOUND_MARGIN: f64 = 1e-6;
+pub const BOUND_MARGIN: f64 = 1e-6;
 
 impl BoundingSphere {
     /// A sphere around a sphere of `radius` at `center`, widened by a

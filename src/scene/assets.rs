@@ -153,6 +153,19 @@ pub fn load_assets(
             continue;
         }
         match decode_image(&request.file) {
+            Ok(decoded)
+                if world.texture_memory_bytes() + decoded.memory_bytes() > MAX_TEXTURE_MEMORY_BYTES =>
+            {
+                report(
+                    Severity::Error,
+                    &request.element_path,
+                    format!(
+                        "cannot use texture {}: all textures together would take more than {MAX_TEXTURE_MEMORY_BYTES} bytes",
+                        request.file.display()
+                    ),
+                );
+                image_of_request.push(0);
+            }
             Ok(decoded) => {
                 world.images.push(decoded);
                 image_by_canonical.insert(key, world.images.len() - 1);
@@ -269,6 +282,15 @@ fn load_meshes(requests: &AssetRequests, world: &mut World, report: &mut impl Fn
     }
 }
 
+/// Largest texture file read, in bytes.
+pub const MAX_TEXTURE_FILE_BYTES: u64 = 256 * 1024 * 1024;
+/// Largest texture side, in pixels.
+pub const MAX_TEXTURE_SIDE: u32 = 16_384;
+/// Most bytes one image may take while decoding.
+pub const MAX_TEXTURE_DECODE_BYTES: u64 = 512 * 1024 * 1024;
+/// Most bytes all decoded textures (with their mip-maps) may take.
+pub const MAX_TEXTURE_MEMORY_BYTES: usize = 2 * 1024 * 1024 * 1024;
+
 /// Why an image could not be used as a texture.
 #[derive(Debug, thiserror::Error)]
 pub enum TextureError {
@@ -282,22 +304,45 @@ pub enum TextureError {
     Unsupported(String),
     #[error("the image is corrupt: {0}")]
     Corrupt(String),
+    #[error("the image is too large: {0}")]
+    TooLarge(String),
 }
 
 /// Decodes an image file from sRGB into linear texels.
 pub fn decode_image(path: &Path) -> Result<ImageTexture, TextureError> {
-    let bytes = std::fs::read(path).map_err(|error| match error.kind() {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|error| match error.kind() {
         std::io::ErrorKind::NotFound => TextureError::Missing,
         _ => TextureError::Unreadable(error),
     })?;
+    let mut bytes = Vec::new();
+    file.take(MAX_TEXTURE_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(TextureError::Unreadable)?;
+    if bytes.len() as u64 > MAX_TEXTURE_FILE_BYTES {
+        return Err(TextureError::TooLarge(format!(
+            "the file is larger than {MAX_TEXTURE_FILE_BYTES} bytes (or endless)"
+        )));
+    }
     if bytes.is_empty() {
         return Err(TextureError::Empty);
     }
     let format = image::guess_format(&bytes)
         .or_else(|_| image::ImageFormat::from_path(path))
         .map_err(|error| TextureError::Unsupported(error.to_string()))?;
-    let decoded = image::load_from_memory_with_format(&bytes, format).map_err(|error| match error {
+    // Dimensions are checked from the header before any pixel is decoded,
+    // so a small file that would decode to gigabytes is refused cheaply.
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes), format);
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_TEXTURE_SIDE);
+    limits.max_image_height = Some(MAX_TEXTURE_SIDE);
+    limits.max_alloc = Some(MAX_TEXTURE_DECODE_BYTES);
+    reader.limits(limits);
+    let decoded = reader.decode().map_err(|error| match error {
         image::ImageError::Unsupported(e) => TextureError::Unsupported(e.to_string()),
+        image::ImageError::Limits(_) => TextureError::TooLarge(format!(
+            "its size exceeds the texture limits ({MAX_TEXTURE_SIDE} pixels a side, {MAX_TEXTURE_DECODE_BYTES} bytes decoded)"
+        )),
         other => TextureError::Corrupt(other.to_string()),
     })?;
     let rgb = decoded.to_rgb8();

@@ -42,8 +42,10 @@ impl fmt::Display for Diagnostic {
 /// Why a scene could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    #[error("cannot read scene file {}: {source}", path.display())]
-    Read { path: PathBuf, source: std::io::Error },
+    /// The reason is in the message only (not chained as a source), so it
+    /// is printed once.
+    #[error("cannot read scene file {}: {reason}", path.display())]
+    Read { path: PathBuf, reason: String },
     #[error("{file}:{location}: error: {message}")]
     Syntax {
         file: String,
@@ -59,7 +61,10 @@ fn format_errors(diagnostics: &[Diagnostic]) -> String {
         .iter()
         .filter(|d| d.severity == Severity::Error)
         .count();
-    let mut text: Vec<String> = diagnostics.iter().map(ToString::to_string).collect();
+    let mut text: Vec<String> = collapse_repeats(diagnostics)
+        .iter()
+        .map(ToString::to_string)
+        .collect();
     text.push(format!(
         "{errors} error{} in scene",
         if errors == 1 { "" } else { "s" }
@@ -84,14 +89,65 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
 
 /// The closest candidate to `name`, if it is close enough to be a typo.
 pub fn closest_name<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    let limit = (name.chars().count() / 3).max(2);
+    let length = name.chars().count();
+    let limit = (length / 3).max(2);
     candidates
         .into_iter()
+        // Lengths that differ by more than the limit cannot be within it:
+        // skip the quadratic distance for them (long unknown names against
+        // many candidates stay linear).
+        .filter(|candidate| candidate.chars().count().abs_diff(length) <= limit)
         .map(|candidate| (edit_distance(name, candidate), candidate))
         .filter(|(distance, _)| *distance <= limit)
         .min()
         .map(|(_, candidate)| candidate)
 }
+
+/// Diagnostics with runs of the same message collapsed: after
+/// [`REPEATS_SHOWN`] of one severity and message, the rest become one
+/// note counting them, so 100,000 identical warnings print as four lines.
+pub fn collapse_repeats(diagnostics: &[Diagnostic]) -> Vec<Diagnostic> {
+    let mut seen: std::collections::HashMap<(bool, &str), usize> = std::collections::HashMap::new();
+    let mut shown = Vec::new();
+    for diagnostic in diagnostics {
+        let count = seen
+            .entry((
+                diagnostic.severity == Severity::Error,
+                diagnostic.message.as_str(),
+            ))
+            .or_insert(0);
+        *count += 1;
+        if *count <= REPEATS_SHOWN {
+            shown.push(diagnostic.clone());
+        }
+    }
+    let mut notes: Vec<Diagnostic> = Vec::new();
+    for diagnostic in diagnostics {
+        let key = (
+            diagnostic.severity == Severity::Error,
+            diagnostic.message.as_str(),
+        );
+        if let Some(count) = seen.remove(&key)
+            && count > REPEATS_SHOWN
+        {
+            notes.push(Diagnostic {
+                path: String::new(),
+                location: None,
+                message: format!(
+                    "... and {} more like the last: {}",
+                    count - REPEATS_SHOWN,
+                    diagnostic.message
+                ),
+                ..diagnostic.clone()
+            });
+        }
+    }
+    shown.extend(notes);
+    shown
+}
+
+/// How many diagnostics of one kind are shown before the rest are counted.
+pub const REPEATS_SHOWN: usize = 3;
 
 #[cfg(test)]
 mod tests {

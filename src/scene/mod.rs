@@ -42,13 +42,46 @@ pub struct LoadedScene {
     pub source_hash: u64,
 }
 
+/// Largest scene file read, in bytes; a longer (or endless) file is an
+/// error before it fills memory.
+pub const MAX_SCENE_FILE_BYTES: u64 = 512 * 1024 * 1024;
+
 /// Reads, validates and loads a scene file.
 pub fn load_scene_file(path: &Path, overrides: &SceneOverrides) -> Result<LoadedScene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = read_scene_file(path)?;
     load_scene_text(&text, &path.display().to_string(), overrides)
+}
+
+/// The text of a scene file: at most [`MAX_SCENE_FILE_BYTES`], UTF-8 (a
+/// byte-order mark is skipped), or a located error.
+pub fn read_scene_file(path: &Path) -> Result<String, SceneError> {
+    use std::io::Read as _;
+    let error = |reason: String| SceneError::Read {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(|e| error(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SCENE_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| error(e.to_string()))?;
+    if bytes.len() as u64 > MAX_SCENE_FILE_BYTES {
+        return Err(error(format!(
+            "the file is larger than the limit of {MAX_SCENE_FILE_BYTES} bytes (or endless)"
+        )));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let prefix = &e.as_bytes()[..offset];
+        let line = prefix.iter().filter(|b| **b == b'\n').count() + 1;
+        error(format!(
+            "the file is not UTF-8 text: invalid byte at offset {offset} (line {line}); save it as UTF-8"
+        ))
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
 }
 
 /// Validates and loads scene text; `file` names it in messages, and its
@@ -58,6 +91,7 @@ pub fn load_scene_text(
     file: &str,
     overrides: &SceneOverrides,
 ) -> Result<LoadedScene, SceneError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let description = description::parse_scene_text(text).map_err(|error| SceneError::Syntax {
         file: file.to_string(),
         location: Location {

@@ -12,9 +12,10 @@
 //!
 //! The scan is built for files of millions of objects. It reads the text as
 //! bytes once, keeps no token list, and records eagerly only the paths a
-//! scene has one of per element: the top-level fields, the elements of
-//! `objects`, `lights` and `render.mode`, the entries of `materials`, and
-//! the members of groups, each under a 64-bit hash of its path. Everything
+//! scene has one of per element: the top-level fields and their fields,
+//! the elements of `objects`, `lights` and `render.mode`, the entries of
+//! `materials`, and the members of groups, each under a 64-bit hash of its
+//! path. Everything
 //! deeper (`objects[3].radius`) is found on demand by scanning the text of
 //! its nearest recorded ancestor again, which costs as much as that element
 //! is long. A line index turns byte offsets into lines and columns.
@@ -485,6 +486,9 @@ impl<'a> Scanner<'a> {
     fn child_depth(depth: Depth, field: Option<&[u8]>) -> Depth {
         match (depth, field) {
             (Depth::Root, Some(_)) => Depth::Collection,
+            // The render mode's flags and a group's members are
+            // collections too: scenes can have very many of either.
+            (Depth::Collection, Some(b"mode")) => Depth::Collection,
             (Depth::Collection, _) => Depth::Element,
             (Depth::Element, Some(b"objects")) => Depth::Collection,
             _ => Depth::Field,
