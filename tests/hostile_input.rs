@@ -26,8 +26,7 @@ fn non_utf8_text_is_located_by_offset_and_line() {
     let path = dir.join("latin1.ron");
     std::fs::write(&path, b"(\n  objects: [Sphere(material: \"caf\xe9\")],\n)").expect("write");
     let message = load_scene_file(&path, &SceneOverrides::default())
-        .err()
-        .expect("rejected")
+        .expect_err("rejected")
         .to_string();
     assert!(
         message.contains("not UTF-8") && message.contains("line 2"),
@@ -38,8 +37,7 @@ fn non_utf8_text_is_located_by_offset_and_line() {
 #[test]
 fn an_endless_scene_file_is_refused_not_read_to_exhaustion() {
     let message = load_scene_file(std::path::Path::new("/dev/zero"), &SceneOverrides::default())
-        .err()
-        .expect("rejected")
+        .expect_err("rejected")
         .to_string();
     assert!(message.contains("larger than the limit"), "{message}");
 }
