@@ -578,7 +578,14 @@ impl<'a> Scanner<'a> {
                     start: start as u32,
                     end: self.consumed_end.max(start) as u32,
                 };
-                self.spans.entry(entry.hash).or_insert(span);
+                // A key written again is recorded as `path#2`, `path#3`...
+                let mut hash = entry.hash;
+                let mut repeat = 1;
+                while self.spans.contains_key(&hash) && repeat < 16 {
+                    repeat += 1;
+                    hash = hash_continue(entry.hash, format!("#{repeat}").as_bytes());
+                }
+                self.spans.entry(hash).or_insert(span);
             }
             if (self.position, self.lookahead[0].map(|t| t.start)) == start {
                 self.advance();

@@ -39,7 +39,7 @@ pub struct SceneDescription {
     pub render: RenderDescription,
     /// Materials by name. The presets need no entry here.
     #[serde(default)]
-    pub materials: BTreeMap<String, MaterialDescription>,
+    pub materials: MaterialMap,
     #[serde(default)]
     pub lights: Vec<LightDescription>,
     #[serde(default)]
@@ -210,6 +210,54 @@ pub fn parse_scene_text(text: &str) -> Result<SceneDescription, ron::error::Span
             ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
         )
         .from_str(text)
+}
+
+/// The `materials` map, which (unlike a plain map) remembers names written
+/// twice, so that the second definition is an error instead of silently
+/// replacing the first.
+#[derive(Clone, Debug, Default)]
+pub struct MaterialMap {
+    entries: BTreeMap<String, MaterialDescription>,
+    /// Names defined more than once, in file order (a name appears once per
+    /// repeat).
+    pub duplicates: Vec<String>,
+}
+
+impl std::ops::Deref for MaterialMap {
+    type Target = BTreeMap<String, MaterialDescription>;
+
+    fn deref(&self) -> &Self::Target {
+        &self.entries
+    }
+}
+
+impl<'de> Deserialize<'de> for MaterialMap {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct MapVisitor;
+        impl<'de> serde::de::Visitor<'de> for MapVisitor {
+            type Value = MaterialMap;
+
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a map of material names to materials")
+            }
+
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut access: A) -> Result<MaterialMap, A::Error> {
+                let mut map = MaterialMap::default();
+                while let Some((name, material)) = access.next_entry::<String, MaterialDescription>()? {
+                    match map.entries.entry(name) {
+                        std::collections::btree_map::Entry::Occupied(first) => {
+                            map.duplicates.push(first.key().clone());
+                        }
+                        std::collections::btree_map::Entry::Vacant(slot) => {
+                            slot.insert(material);
+                        }
+                    }
+                }
+                Ok(map)
+            }
+        }
+        deserializer.deserialize_map(MapVisitor)
+    }
 }
 
 /// A pixel sampler, by the name the file writes.

@@ -1,7 +1,7 @@
 //! `camera`: a pose with a real viewing direction and an image size within
 //! the limits, checked before anything is allocated.
 
-use super::{MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE, SceneOverrides, Validator};
+use super::{MAX_COORDINATE, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE, SceneOverrides, Validator};
 use crate::camera::Camera;
 use crate::scene::description::CameraDescription;
 
@@ -15,6 +15,17 @@ impl Validator<'_> {
         let look_at = self.point("camera.look_at", camera.look_at);
         let up = self.direction("camera.up", camera.up);
         let mut ok = eye.is_finite() && look_at.is_finite();
+        for (path, value) in [("camera.eye", eye), ("camera.look_at", look_at)] {
+            if ok && value.abs().max_element() > MAX_COORDINATE {
+                self.error(
+                    path,
+                    format!(
+                        "coordinates beyond {MAX_COORDINATE:e} cannot be traced (their squares overflow); bring the scene closer to the origin"
+                    ),
+                );
+                ok = false;
+            }
+        }
         if ok && (look_at - eye).length_squared() == 0.0 {
             self.error(
                 "camera.look_at",

@@ -36,9 +36,32 @@ impl<'d> MaterialTable<'d> {
 }
 
 impl Validator<'_> {
-    /// Every `preset` a material starts from must exist.
+    /// Every `preset` a material starts from must exist, and no name may be
+    /// defined twice.
     pub(super) fn presets(&mut self, description: &SceneDescription) {
-        for (name, material) in &description.materials {
+        let mut repeats: BTreeMap<&str, usize> = BTreeMap::new();
+        for name in &description.materials.duplicates {
+            let repeat = repeats.entry(name.as_str()).or_insert(1);
+            *repeat += 1;
+            let first = format!("materials.{name}");
+            let again = format!("{first}#{repeat}");
+            let first_at = self.source_map.locate(&first);
+            let message = match first_at {
+                Some(at) => format!(
+                    "material \"{name}\" is defined again here; the first definition is at line {}, column {}; rename or remove one",
+                    at.line, at.column
+                ),
+                None => format!("material \"{name}\" is defined more than once; rename or remove one"),
+            };
+            self.diagnostics.push(crate::scene::diagnostics::Diagnostic {
+                severity: crate::scene::diagnostics::Severity::Error,
+                file: self.file.to_string(),
+                path: first.clone(),
+                location: self.source_map.locate(&again).or(first_at),
+                message,
+            });
+        }
+        for (name, material) in description.materials.iter() {
             if let Some(preset) = &material.preset
                 && Material::preset(preset).is_none()
             {
@@ -59,7 +82,7 @@ impl Validator<'_> {
         table: &MaterialTable,
         assets: &mut AssetRequests,
     ) {
-        for (name, material) in &description.materials {
+        for (name, material) in description.materials.iter() {
             if !table.is_used(name) {
                 self.warning(
                     &format!("materials.{name}"),

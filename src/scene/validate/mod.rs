@@ -44,6 +44,11 @@ pub const MAX_IMAGE_SIDE: u32 = 16_384;
 pub const MAX_IMAGE_PIXELS: u64 = 64 * 1024 * 1024;
 /// Most samples per pixel.
 pub const MAX_SAMPLES_PER_PIXEL: u32 = 4096;
+/// Largest coordinate (and scale) accepted for the camera and transforms:
+/// squares of larger ones overflow `f64`.
+pub const MAX_COORDINATE: f64 = 1e100;
+/// Deepest nesting of groups.
+pub const MAX_GROUP_DEPTH: usize = 64;
 /// Largest accepted `reflection_depth`.
 pub const MAX_REFLECTION_DEPTH: u32 = 10_000;
 

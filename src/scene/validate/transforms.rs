@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::{Validator, field, vector};
+use super::{MAX_COORDINATE, Validator, field, vector};
 use crate::geometry::transform::Transform;
 use crate::scene::description::{ScaleDescription, TransformDescription};
 
@@ -38,6 +38,17 @@ impl Validator<'_> {
                 let rotate = self.point(field(tpath, "rotate"), d.rotate.unwrap_or_default());
                 let translate = self.point(field(tpath, "translate"), d.translate.unwrap_or_default());
                 if !rotate.is_finite() || !translate.is_finite() {
+                    return Err(());
+                }
+                let largest = scale.abs().max_element().max(translate.abs().max_element());
+                if largest > MAX_COORDINATE || scale.abs().min_element() < 1.0 / MAX_COORDINATE {
+                    self.error(
+                        tpath,
+                        format!(
+                            "scale and translate must lie between {:e} and {MAX_COORDINATE:e} in size, got {largest:e}; larger or smaller ones overflow",
+                            1.0 / MAX_COORDINATE
+                        ),
+                    );
                     return Err(());
                 }
                 match Transform::from_scale_rotation_translation(scale, rotate, translate) {
