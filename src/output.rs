@@ -67,21 +67,30 @@ pub fn write_image_atomically(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let temporary = directory.join(format!(".{file_name}.rtx-tmp-{}", std::process::id()));
+    if rgb.len() != width as usize * height as usize * 3 {
+        return Err(OutputError::Encode {
+            path: path.to_path_buf(),
+            message: format!("{} bytes do not make a {width}x{height} RGB image", rgb.len()),
+        });
+    }
+    // Encode in memory first: the temporary file exists only while the
+    // finished bytes are written, so an interrupted encode leaves nothing.
+    let encoded = encode(format, width, height, rgb, provenance).map_err(|message| OutputError::Encode {
+        path: path.to_path_buf(),
+        message,
+    })?;
+    remove_stale_temporaries(&directory, &file_name);
+    // Unique per process and per write, so two threads writing the same
+    // path never share a temporary file.
+    static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let write = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let temporary = directory.join(format!(
+        ".{file_name}{TEMPORARY_MARK}{}-{write}",
+        std::process::id()
+    ));
     let result = (|| {
         let file = std::fs::File::create(&temporary).map_err(io_error)?;
         let mut writer = BufWriter::new(file);
-        if rgb.len() != width as usize * height as usize * 3 {
-            return Err(OutputError::Encode {
-                path: path.to_path_buf(),
-                message: format!("{} bytes do not make a {width}x{height} RGB image", rgb.len()),
-            });
-        }
-        let encoded =
-            encode(format, width, height, rgb, provenance).map_err(|message| OutputError::Encode {
-                path: path.to_path_buf(),
-                message,
-            })?;
         writer.write_all(&encoded).map_err(io_error)?;
         let file = writer
             .into_inner()
@@ -93,6 +102,35 @@ pub fn write_image_atomically(
         let _ = std::fs::remove_file(&temporary);
     }
     result
+}
+
+/// What marks rtx's temporary files: `.NAME.rtx-tmp-PID-N`.
+const TEMPORARY_MARK: &str = ".rtx-tmp-";
+
+/// Removes temporary files for `file_name` left by rtx processes that no
+/// longer run (killed during a write). Where processes cannot be looked up
+/// (no `/proc`), nothing is removed.
+fn remove_stale_temporaries(directory: &Path, file_name: &str) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let prefix = format!(".{file_name}{TEMPORARY_MARK}");
+    let Ok(entries) = std::fs::read_dir(directory) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let Some(rest) = name.strip_prefix(&prefix) else {
+            continue;
+        };
+        let pid = rest.split('-').next().and_then(|p| p.parse::<u32>().ok());
+        if let Some(pid) = pid
+            && pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+        {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 fn encode(

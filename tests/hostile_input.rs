@@ -140,3 +140,106 @@ fn long_unknown_names_are_errors_without_far_fetched_suggestions() {
         _ => panic!("unknown materials must be errors"),
     }
 }
+
+fn errors_of(text: &str) -> Vec<rtx::scene::Diagnostic> {
+    match load_scene_text(text, "t.ron", &SceneOverrides::default()) {
+        Err(SceneError::Invalid { diagnostics }) => diagnostics,
+        Err(other) => panic!("expected semantic errors, got {other}"),
+        Ok(_) => panic!("expected the scene to be rejected:\n{text}"),
+    }
+}
+
+#[test]
+fn a_material_defined_twice_is_an_error_naming_both_places() {
+    // Regression: the second definition silently replaced the first.
+    let errors = errors_of(
+        "(materials: {\n  \"a\": (),\n  \"a\": (diffuse: (1, 0, 0)),\n}, objects: [Sphere(material: \"a\")])",
+    );
+    let e = &errors[0];
+    assert_eq!(e.path, "materials.a");
+    assert_eq!(e.location.map(|l| l.line), Some(3), "points at the repeat");
+    assert!(e.message.contains("line 2"), "names the first: {}", e.message);
+}
+
+#[test]
+fn huge_coordinates_are_refused_with_the_real_reason() {
+    // Regression: eye at 1e200 was "up is parallel to the viewing
+    // direction", a scale of 1e308 "singular".
+    for (text, path) in [
+        (
+            "(camera: (eye: (0, 0, 1e200)), objects: [Sphere()])",
+            "camera.eye",
+        ),
+        (
+            "(camera: (look_at: (1e308, 0, 0)), objects: [Sphere()])",
+            "camera.look_at",
+        ),
+        (
+            "(objects: [Sphere(transform: (scale: 1e308))])",
+            "objects[0].transform",
+        ),
+    ] {
+        let errors = errors_of(text);
+        assert_eq!(errors[0].path, path, "{text}");
+        assert!(errors[0].message.contains("overflow"), "{}", errors[0].message);
+    }
+}
+
+fn nested_groups(depth: usize) -> String {
+    let mut object = "Sphere()".to_string();
+    for _ in 0..depth {
+        object = format!("Group(objects: [{object}])");
+    }
+    format!("(objects: [{object}])")
+}
+
+#[test]
+fn groups_nest_to_the_documented_limit_and_no_further() {
+    let limit = rtx::scene::validate::MAX_GROUP_DEPTH;
+    assert!(load_scene_text(&nested_groups(limit), "t.ron", &SceneOverrides::default()).is_ok());
+    let errors = errors_of(&nested_groups(limit + 1));
+    assert!(
+        errors[0].message.contains("nest at most 64"),
+        "{}",
+        errors[0].message
+    );
+    // Far deeper input is refused by the parser's own limit, in rtx's
+    // words, and never overflows the stack.
+    match load_scene_text(&nested_groups(10 * limit), "t.ron", &SceneOverrides::default()) {
+        Err(SceneError::Syntax { message, .. }) => {
+            assert!(
+                message.contains("nests deeper") && !message.contains("serde_stacker"),
+                "{message}"
+            );
+        }
+        _ => panic!("deep nesting must be a syntax error"),
+    }
+}
+
+#[test]
+fn a_temporary_file_left_by_a_killed_render_is_removed_by_the_next_write() {
+    // Regression: SIGKILL during the encode left `.out.png.rtx-tmp-<pid>`.
+    let dir = scratch_dir("stale_temporary");
+    let stale = dir.join(".out.png.rtx-tmp-4000000-0");
+    std::fs::write(&stale, b"").expect("write");
+    let out = dir.join("out.png");
+    let status = rtx()
+        .arg("render")
+        .arg(common::scenes_dir().join("minimal.ron"))
+        .arg("-o")
+        .arg(&out)
+        .args(["--width", "8", "--height", "6", "--quiet"])
+        .status()
+        .expect("run rtx");
+    assert!(status.success());
+    assert!(out.is_file());
+    assert!(!stale.exists(), "the stale temporary file is gone");
+    let leftovers = std::fs::read_dir(&dir)
+        .expect("dir")
+        .filter(|e| {
+            e.as_ref()
+                .is_ok_and(|e| e.file_name().to_string_lossy().contains("rtx-tmp"))
+        })
+        .count();
+    assert_eq!(leftovers, 0);
+}

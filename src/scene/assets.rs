@@ -315,6 +315,11 @@ pub fn decode_image(path: &Path) -> Result<ImageTexture, TextureError> {
         std::io::ErrorKind::NotFound => TextureError::Missing,
         _ => TextureError::Unreadable(error),
     })?;
+    if !file.metadata().is_ok_and(|m| m.is_file()) {
+        return Err(TextureError::Unreadable(std::io::Error::other(
+            "not a regular file",
+        )));
+    }
     let mut bytes = Vec::new();
     file.take(MAX_TEXTURE_FILE_BYTES + 1)
         .read_to_end(&mut bytes)

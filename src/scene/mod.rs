@@ -98,7 +98,14 @@ pub fn load_scene_text(
             line: error.span.start.line as u32,
             column: error.span.start.col as u32,
         },
-        message: error.code.to_string(),
+        message: match error.code {
+            ron::error::Error::ExceededRecursionLimit => format!(
+                "the file nests deeper than rtx reads ({} levels of brackets); groups may nest at most {} deep",
+                description::PARSE_NESTING_LIMIT,
+                validate::MAX_GROUP_DEPTH
+            ),
+            other => other.to_string(),
+        },
     })?;
     let source_map = SourceMap::scan(text);
     let (mut scene, mut diagnostics) = validate::validate(description, file, &source_map, overrides);

@@ -206,6 +206,10 @@ impl Default for RenderDescription {
 /// is written inline (`Sphere(radius: 1)` rather than `Sphere((radius: 1))`).
 pub fn parse_scene_text(text: &str) -> Result<SceneDescription, ron::error::SpannedError> {
     ron::Options::default()
+        // Each group level takes about six levels of RON nesting; this
+        // leaves room for more than MAX_GROUP_DEPTH groups, and the
+        // validator enforces that limit with its own message.
+        .with_recursion_limit(PARSE_NESTING_LIMIT)
         .with_default_extension(
             ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
         )
@@ -259,6 +263,10 @@ impl<'de> Deserialize<'de> for MaterialMap {
         deserializer.deserialize_map(MapVisitor)
     }
 }
+
+/// Deepest RON nesting parsed; deeper input is refused before it can
+/// exhaust the stack.
+pub const PARSE_NESTING_LIMIT: usize = 512;
 
 /// A pixel sampler, by the name the file writes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]

@@ -245,6 +245,7 @@ impl Validator<'_> {
                 primitives: &mut primitives,
                 transforms: &mut transforms,
                 elements: &mut elements,
+                group_depth: 0,
             };
             self.object(&object, &path, None, None, &mut context);
         }

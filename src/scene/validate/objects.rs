@@ -3,7 +3,7 @@
 //! report's compound: the surface plus, with `caps`, two discs.
 
 use super::materials::MaterialTable;
-use super::{PathText, Validator, field};
+use super::{MAX_GROUP_DEPTH, PathText, Validator, field};
 use crate::accel::{Primitive, PrimitiveShape};
 use crate::geometry::shapes::{Disc, HyperboloidSurface, Plane, Rectangle, Shape, Sphere};
 use crate::geometry::transform::Transform;
@@ -19,6 +19,8 @@ pub(super) struct ObjectContext<'a, 'd> {
     pub primitives: &'a mut Vec<Primitive>,
     pub transforms: &'a mut Vec<Transform>,
     pub elements: &'a mut Vec<SceneElement>,
+    /// How many groups enclose the object being validated.
+    pub group_depth: usize,
 }
 
 impl Validator<'_> {
@@ -52,6 +54,14 @@ impl Validator<'_> {
             .unwrap_or(DEFAULT_MATERIAL_NAME);
 
         if let ObjectDescription::Group(group) = object {
+            if context.group_depth >= MAX_GROUP_DEPTH {
+                self.error(
+                    path,
+                    format!("groups nest at most {MAX_GROUP_DEPTH} deep; this group is deeper; flatten the hierarchy"),
+                );
+                return;
+            }
+            context.group_depth += 1;
             for (index, member) in group.objects.iter().enumerate() {
                 let member_path = format!("{path}.objects[{index}]");
                 self.object(
@@ -62,6 +72,7 @@ impl Validator<'_> {
                     context,
                 );
             }
+            context.group_depth -= 1;
             if group.objects.is_empty() {
                 self.warning(path, "group has no objects");
             }
