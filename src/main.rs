@@ -225,6 +225,9 @@ fn main() -> ExitCode {
     }
 }
 
+/// Estimated rays above which `rtx render` warns before starting.
+const ENORMOUS_RENDER_RAYS: f64 = 1e11;
+
 /// 2 for problems in the user's input, 1 for everything else.
 fn exit_status(error: &anyhow::Error) -> u8 {
     for cause in error.chain() {
@@ -330,6 +333,13 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     let loaded = load_scene_file(&args.scene, &overrides)?;
     print_warnings(&loaded);
     let (world, settings) = (&loaded.world, &loaded.settings);
+    let estimate = rtx::render::estimated_rays(world, settings);
+    if estimate > ENORMOUS_RENDER_RAYS {
+        eprintln!(
+            "rtx: warning: this render may cast up to {estimate:.2e} rays (at 10 Mrays/s, {:.1} hours); lower spp, depth, soft-shadow rays or the size to shorten it",
+            estimate / 1e7 / 3600.0
+        );
+    }
 
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let progress = if show_progress {

@@ -243,3 +243,42 @@ fn a_temporary_file_left_by_a_killed_render_is_removed_by_the_next_write() {
         .count();
     assert_eq!(leftovers, 0);
 }
+
+#[test]
+fn an_enormous_render_is_announced_before_it_starts() {
+    let dir = scratch_dir("enormous_render");
+    let scene = dir.join("huge.ron");
+    std::fs::write(
+        &scene,
+        "(camera: (width: 8192, height: 8192), render: (mode: [Shadow, SoftShadowExtreme, Reflection], reflection_depth: 10000), lights: [Point(position: (0, 5, 5))], objects: [Sphere(material: \"mirror\")])",
+    )
+    .expect("write");
+    // A crop outside the image stops it right after the announcement.
+    let output = rtx()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(dir.join("x.png"))
+        .args(["--crop", "99999,0,1,1", "--spp", "4096"])
+        .output()
+        .expect("run rtx");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("this render may cast up to"), "{stderr}");
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+}
+
+#[test]
+fn diff_refuses_an_image_bomb_from_its_header() {
+    let dir = scratch_dir("diff_bomb");
+    let path = dir.join("bomb.png");
+    {
+        let file = std::fs::File::create(&path).expect("create");
+        let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), 60_000, 60_000);
+        encoder.set_color(png::ColorType::Rgb);
+        let writer = encoder.write_header().expect("header");
+        drop(writer);
+    }
+    let output = rtx().arg("diff").arg(&path).arg(&path).output().expect("run rtx");
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("cannot read"));
+}

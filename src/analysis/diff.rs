@@ -140,14 +140,39 @@ pub enum DiffError {
     },
 }
 
+/// Largest image file `rtx diff` reads.
+pub const MAX_DIFF_FILE_BYTES: u64 = 1024 * 1024 * 1024;
+/// Most bytes one image may take while `rtx diff` decodes it.
+pub const MAX_DIFF_DECODE_BYTES: u64 = 1024 * 1024 * 1024;
+
 /// An image and the provenance it carries (PNG only).
 pub fn read_image(path: &Path) -> Result<(RgbImage, Option<Provenance>), DiffError> {
     let read_error = |message: String| DiffError::Read {
         path: path.to_path_buf(),
         message,
     };
-    let bytes = std::fs::read(path).map_err(|e| read_error(e.to_string()))?;
-    let image = image::load_from_memory(&bytes).map_err(|e| read_error(e.to_string()))?;
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| read_error(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_DIFF_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| read_error(e.to_string()))?;
+    if bytes.len() as u64 > MAX_DIFF_FILE_BYTES {
+        return Err(read_error(format!(
+            "the file is larger than {MAX_DIFF_FILE_BYTES} bytes"
+        )));
+    }
+    // The same limits as a render's: at most the largest image rtx writes,
+    // checked from the header before decoding.
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
+        .map_err(|e| read_error(e.to_string()))?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(crate::scene::validate::MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(crate::scene::validate::MAX_IMAGE_SIDE);
+    limits.max_alloc = Some(MAX_DIFF_DECODE_BYTES);
+    reader.limits(limits);
+    let image = reader.decode().map_err(|e| read_error(e.to_string()))?;
     Ok((image.to_rgb8(), crate::output::read_provenance(&bytes)))
 }
 

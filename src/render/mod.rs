@@ -58,6 +58,24 @@ pub enum RenderError {
     },
 }
 
+/// An upper bound on the rays a render may cast: camera rays, times the
+/// bounce depth (each bounce at most doubling at a dielectric is cut by
+/// the weight limit, so depth + 1 is taken), times the shadow rays per
+/// light per shading point. For warning about enormous renders before
+/// they start.
+pub fn estimated_rays(world: &World, settings: &RenderSettings) -> f64 {
+    let camera = f64::from(settings.camera.width)
+        * f64::from(settings.camera.height)
+        * f64::from(settings.sampling.samples_per_pixel.max(1));
+    let bounces = f64::from(settings.reflection_depth) + 1.0;
+    let shadow = if settings.mode.shadow {
+        world.lights.len() as f64 * f64::from(settings.sampling.soft_shadow_rays.unwrap_or(1))
+    } else {
+        0.0
+    };
+    camera * bounces * (1.0 + shadow)
+}
+
 /// Renders `world` as `settings` ask; `on_row_done` is called once per
 /// finished row, from worker threads.
 pub fn render(
