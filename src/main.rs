@@ -208,7 +208,20 @@ fn parse_mode_flag(name: &str) -> Result<ModeFlag, String> {
     })
 }
 
+/// `eprintln!` that does not panic when stderr is closed.
+macro_rules! tell {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 fn main() -> ExitCode {
+    // A panic is a bug in rtx: say so, and exit 1 as documented (not 101).
+    std::panic::set_hook(Box::new(|info| {
+        tell!("rtx: internal error (this is a bug in rtx, please report it): {info}");
+        std::process::exit(1);
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(args),
@@ -219,7 +232,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("rtx: {error:#}");
+            tell!("rtx: {error:#}");
             ExitCode::from(exit_status(&error))
         }
     }
@@ -246,7 +259,7 @@ fn exit_status(error: &anyhow::Error) -> u8 {
 
 fn print_warnings(loaded: &LoadedScene) {
     for warning in rtx::scene::diagnostics::collapse_repeats(&loaded.warnings) {
-        eprintln!("{warning}");
+        tell!("{warning}");
     }
 }
 
@@ -254,7 +267,7 @@ fn print_warnings(loaded: &LoadedScene) {
 /// With no limits given the images must be identical.
 fn run_diff(args: DiffArgs) -> ExitCode {
     let failure = |error: &dyn std::fmt::Display| {
-        eprintln!("rtx: {error}");
+        tell!("rtx: {error}");
         ExitCode::from(2)
     };
     if let Some(output) = &args.output
@@ -284,8 +297,9 @@ fn run_diff(args: DiffArgs) -> ExitCode {
     say!("{}", report.metrics.summary());
     if let Some(output) = &args.output {
         if let Err(error) = write_image_atomically(output, heat.width(), heat.height(), heat.as_raw(), None) {
-            eprintln!("rtx: {error}");
-            return ExitCode::from(1);
+            // Exit 1 means "beyond tolerance"; failing to write is 2.
+            tell!("rtx: {error}");
+            return ExitCode::from(2);
         }
         say!("difference image: {}", output.display());
     }
@@ -335,7 +349,7 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     let (world, settings) = (&loaded.world, &loaded.settings);
     let estimate = rtx::render::estimated_rays(world, settings);
     if estimate > ENORMOUS_RENDER_RAYS {
-        eprintln!(
+        tell!(
             "rtx: warning: this render may cast up to {estimate:.2e} rays (at 10 Mrays/s, {:.1} hours); lower spp, depth, soft-shadow rays or the size to shorten it",
             estimate / 1e7 / 3600.0
         );
@@ -366,7 +380,8 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         framebuffer.width,
         framebuffer.height,
         &command_line(),
-    );
+    )
+    .with_assets_hash(loaded.assets_hash);
     write_image_atomically(
         &args.output,
         framebuffer.width,

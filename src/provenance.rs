@@ -1,29 +1,40 @@
 //! Where a rendered image came from, stored in the PNG files rtx writes.
 //!
 //! A failing snapshot should say whether the scene, the settings or the
-//! renderer changed. Each PNG carries iTXt chunks with the rtx version, a
-//! hash of the scene file's bytes, the seed, samples per pixel, resolution
-//! and the command line; `rtx diff` prints both files' provenance when they
+//! renderer changed. Each PNG carries iTXt chunks with the rtx version and
+//! build (git commit and/or a hash of the sources), a hash of the scene
+//! file's bytes and one of every asset it used, the seed, samples per
+//! pixel, resolution and the command line; `rtx diff` prints both files' provenance when they
 //! differ. (BMP has no place for text, so BMP output carries none.)
 
 use std::fmt;
 
 /// Text chunk keywords, in the order they are written.
-const KEYS: [&str; 6] = [
+const KEYS: [&str; 8] = [
     "rtx-version",
+    "rtx-build",
     "rtx-scene-hash",
+    "rtx-assets-hash",
     "rtx-seed",
     "rtx-spp",
     "rtx-resolution",
     "rtx-command",
 ];
 
+/// This build of rtx: the git commit it was built from, and/or a hash of
+/// its sources (see `build.rs`).
+pub const BUILD_ID: &str = env!("RTX_BUILD_ID");
+
 /// The provenance of one render.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Provenance {
     pub version: String,
+    /// [`BUILD_ID`] of the renderer that wrote the image.
+    pub build: String,
     /// FNV-1a 64-bit hash of the scene file's bytes, in hex.
     pub scene_hash: String,
+    /// FNV-1a 64-bit hash of every asset (texture, mesh) the scene used.
+    pub assets_hash: String,
     pub seed: String,
     pub samples_per_pixel: String,
     pub resolution: String,
@@ -52,7 +63,9 @@ impl Provenance {
     ) -> Self {
         Provenance {
             version: env!("CARGO_PKG_VERSION").to_string(),
+            build: BUILD_ID.to_string(),
             scene_hash: format!("{scene_hash:016x}"),
+            assets_hash: String::new(),
             seed: seed.to_string(),
             samples_per_pixel: samples_per_pixel.to_string(),
             resolution: format!("{width}x{height}"),
@@ -60,15 +73,25 @@ impl Provenance {
         }
     }
 
+    /// The same provenance with the hash of the scene's assets.
+    pub fn with_assets_hash(self, assets_hash: u64) -> Self {
+        Provenance {
+            assets_hash: format!("{assets_hash:016x}"),
+            ..self
+        }
+    }
+
     /// (keyword, value) pairs as stored in the PNG.
-    pub fn entries(&self) -> [(&'static str, &str); 6] {
+    pub fn entries(&self) -> [(&'static str, &str); 8] {
         [
             (KEYS[0], &self.version),
-            (KEYS[1], &self.scene_hash),
-            (KEYS[2], &self.seed),
-            (KEYS[3], &self.samples_per_pixel),
-            (KEYS[4], &self.resolution),
-            (KEYS[5], &self.command),
+            (KEYS[1], &self.build),
+            (KEYS[2], &self.scene_hash),
+            (KEYS[3], &self.assets_hash),
+            (KEYS[4], &self.seed),
+            (KEYS[5], &self.samples_per_pixel),
+            (KEYS[6], &self.resolution),
+            (KEYS[7], &self.command),
         ]
     }
 
@@ -79,7 +102,9 @@ impl Provenance {
         for (key, value) in entries {
             let slot = match key {
                 "rtx-version" => &mut provenance.version,
+                "rtx-build" => &mut provenance.build,
                 "rtx-scene-hash" => &mut provenance.scene_hash,
+                "rtx-assets-hash" => &mut provenance.assets_hash,
                 "rtx-seed" => &mut provenance.seed,
                 "rtx-spp" => &mut provenance.samples_per_pixel,
                 "rtx-resolution" => &mut provenance.resolution,
@@ -107,8 +132,19 @@ impl fmt::Display for Provenance {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "rtx {}, scene hash {}, seed {}, {} spp, {}, command: {}",
-            self.version, self.scene_hash, self.seed, self.samples_per_pixel, self.resolution, self.command
+            "rtx {} ({}), scene hash {}, assets hash {}, seed {}, {} spp, {}, command: {}",
+            self.version,
+            self.build,
+            self.scene_hash,
+            if self.assets_hash.is_empty() {
+                "none"
+            } else {
+                &self.assets_hash
+            },
+            self.seed,
+            self.samples_per_pixel,
+            self.resolution,
+            self.command
         )
     }
 }

@@ -282,3 +282,41 @@ fn diff_refuses_an_image_bomb_from_its_header() {
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("cannot read"));
 }
+
+#[test]
+fn provenance_names_the_build_and_the_assets() {
+    let dir = scratch_dir("provenance_build");
+    let out = dir.join("galaxy.png");
+    let status = rtx()
+        .arg("render")
+        .arg(common::scenes_dir().join("texture_galaxy.ron"))
+        .arg("-o")
+        .arg(&out)
+        .args(["--width", "16", "--height", "10", "--quiet"])
+        .status()
+        .expect("run rtx");
+    assert!(status.success());
+    let bytes = std::fs::read(&out).expect("read");
+    let provenance = rtx::output::read_provenance(&bytes).expect("provenance");
+    assert_eq!(provenance.build, rtx::provenance::BUILD_ID);
+    assert!(!provenance.build.is_empty());
+    assert_eq!(provenance.assets_hash.len(), 16, "{provenance}");
+}
+
+#[test]
+fn diff_exits_2_when_the_heat_map_cannot_be_written() {
+    let a = common::scenes_dir().join("../tests/snapshots/minimal.png");
+    let output = rtx()
+        .arg("diff")
+        .arg(&a)
+        .arg(&a)
+        .args(["-o", "/nonexistent-folder/heat.png"])
+        .output()
+        .expect("run rtx");
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}

@@ -99,6 +99,7 @@ fn provenance(loaded: &LoadedScene, snapshot: &Snapshot) -> Provenance {
         SNAPSHOT_HEIGHT,
         &format!("snapshot test {}", snapshot.scene),
     )
+    .with_assets_hash(loaded.assets_hash)
 }
 
 fn write_png(path: &Path, image: &RgbImage, provenance: Option<&Provenance>) {

@@ -126,14 +126,33 @@ impl AssetRequests {
 }
 
 /// Reads every requested asset into `world`, appending a located finding
-/// for each file that cannot be used.
+/// for each file that cannot be used. Returns a hash of every asset file's
+/// bytes, for provenance.
 pub fn load_assets(
     requests: &AssetRequests,
     world: &mut World,
     file: &str,
     source_map: &SourceMap,
     diagnostics: &mut Vec<Diagnostic>,
-) {
+) -> u64 {
+    let mut hash_input: Vec<u8> = Vec::new();
+    let mut hash_file = |path: &Path| {
+        // Content, not name: a changed texture changes the hash. Only
+        // regular files within the size limits (others fail to load with
+        // their own error).
+        let regular = std::fs::metadata(path)
+            .is_ok_and(|m| m.is_file() && m.len() <= crate::scene::obj::MAX_MESH_FILE_BYTES);
+        if regular && let Ok(bytes) = std::fs::read(path) {
+            hash_input.extend_from_slice(&crate::provenance::fnv1a_64(&bytes).to_le_bytes());
+        }
+    };
+    for request in &requests.images {
+        hash_file(&request.file);
+    }
+    for request in &requests.meshes {
+        hash_file(&request.file);
+    }
+    let assets_hash = crate::provenance::fnv1a_64(&hash_input);
     let mut report = |severity, element_path: &str, message: String| {
         diagnostics.push(Diagnostic {
             severity,
@@ -203,6 +222,7 @@ pub fn load_assets(
             );
         }
     }
+    assets_hash
 }
 
 /// Reads each requested mesh file once (per smoothing choice) and gives

@@ -40,6 +40,8 @@ pub struct LoadedScene {
     pub warnings: Vec<Diagnostic>,
     /// FNV-1a hash of the scene text, for provenance.
     pub source_hash: u64,
+    /// FNV-1a hash of every asset file the scene uses, in the order read.
+    pub assets_hash: u64,
 }
 
 /// Largest scene file read, in bytes; a longer (or endless) file is an
@@ -111,7 +113,7 @@ pub fn load_scene_text(
     let (mut scene, mut diagnostics) = validate::validate(description, file, &source_map, overrides);
     // Assets are read even when validation found errors, so that one run
     // reports every problem, unreadable textures included.
-    assets::load_assets(
+    let assets_hash = assets::load_assets(
         &scene.assets,
         &mut scene.world,
         file,
@@ -129,6 +131,7 @@ pub fn load_scene_text(
             settings,
             warnings: diagnostics,
             source_hash: crate::provenance::fnv1a_64(text.as_bytes()),
+            assets_hash,
         }),
         _ => Err(SceneError::Invalid { diagnostics }),
     }
