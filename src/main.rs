@@ -222,6 +222,12 @@ fn main() -> ExitCode {
         tell!("rtx: internal error (this is a bug in rtx, please report it): {info}");
         std::process::exit(1);
     }));
+    // Ctrl-C or SIGTERM during a write: remove its temporary file, then
+    // stop (130, the shell's code for an interrupt).
+    let _ = ctrlc::set_handler(|| {
+        rtx::output::remove_live_temporaries();
+        std::process::exit(130);
+    });
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(args),

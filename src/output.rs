@@ -88,6 +88,9 @@ pub fn write_image_atomically(
         ".{file_name}{TEMPORARY_MARK}{}-{write}",
         std::process::id()
     ));
+    if let Ok(mut live) = LIVE_TEMPORARIES.lock() {
+        live.push(temporary.clone());
+    }
     let result = (|| {
         let file = std::fs::File::create(&temporary).map_err(io_error)?;
         let mut writer = BufWriter::new(file);
@@ -101,7 +104,25 @@ pub fn write_image_atomically(
     if result.is_err() {
         let _ = std::fs::remove_file(&temporary);
     }
+    if let Ok(mut live) = LIVE_TEMPORARIES.lock() {
+        live.retain(|path| *path != temporary);
+    }
     result
+}
+
+/// Temporary files being written now, for [`remove_live_temporaries`].
+/// Touched twice per image written, never while rendering.
+static LIVE_TEMPORARIES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Removes the temporary files of writes in progress: for a Ctrl-C or
+/// SIGTERM handler, so an interrupted write leaves nothing behind (the old
+/// output, if any, is untouched).
+pub fn remove_live_temporaries() {
+    if let Ok(live) = LIVE_TEMPORARIES.lock() {
+        for path in live.iter() {
+            let _ = std::fs::remove_file(path);
+        }
+    }
 }
 
 /// What marks rtx's temporary files: `.NAME.rtx-tmp-PID-N`.

@@ -320,3 +320,21 @@ fn diff_exits_2_when_the_heat_map_cannot_be_written() {
         String::from_utf8_lossy(&output.stderr)
     );
 }
+
+#[test]
+fn a_fractional_integer_says_an_integer_is_expected() {
+    // Regression: `width: 64.5` only said "Expected comma".
+    match load_scene_text(
+        "(camera: (width: 64.5), objects: [Sphere()])",
+        "t.ron",
+        &SceneOverrides::default(),
+    ) {
+        Err(SceneError::Syntax {
+            message, location, ..
+        }) => {
+            assert!(message.contains("whole number is expected"), "{message}");
+            assert_eq!((location.line, location.column), (1, 20));
+        }
+        _ => panic!("a fraction for an integer is a syntax error"),
+    }
+}

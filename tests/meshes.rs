@@ -102,7 +102,7 @@ fn unusable_triangles_are_dropped_with_a_count_and_none_left_is_an_error() {
     for (file, reason) in [
         ("flat.obj", "no usable triangles"),
         ("missing.obj", "file not found"),
-        ("beyond.obj", "index out of bounds"),
+        ("beyond.obj", "line 4: a face names a vertex that does not exist"),
     ] {
         let text = format!("(objects: [Mesh(path: \"{}\")])", dir.join(file).display());
         match load_scene_text(&text, "t.ron", &SceneOverrides::default()) {

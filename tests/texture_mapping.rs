@@ -144,9 +144,10 @@ fn shared_texture_is_decoded_once_and_unused_ones_not_at_all() {
     let loaded = load_scene_text(&text, "t.ron", &SceneOverrides::default()).expect("loads");
     assert_eq!(loaded.world.images.len(), 1);
     assert_eq!(loaded.world.images[0].width, 64);
-    // Level 0 plus the mip-map pyramid down to 1x1, 12 bytes a texel.
-    let texels: usize = [64, 32, 16, 8, 4, 2, 1].iter().map(|side| side * side).sum();
-    assert_eq!(loaded.world.texture_memory_bytes(), texels * 12);
+    // Level 0 as 8-bit sRGB (3 bytes a texel), the mip-map pyramid below it
+    // in linear f32 (12 bytes a texel).
+    let filtered: usize = [32, 16, 8, 4, 2, 1].iter().map(|side| side * side).sum();
+    assert_eq!(loaded.world.texture_memory_bytes(), 64 * 64 * 3 + filtered * 12);
 }
 
 fn texture_error(path: &str) -> String {

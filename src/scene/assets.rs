@@ -15,7 +15,6 @@ use super::diagnostics::{Diagnostic, Severity};
 use super::obj::read_obj;
 use super::source_map::SourceMap;
 use crate::accel::PrimitiveShape;
-use crate::color::srgb_to_linear;
 use crate::shading::texture::{ImageTexture, Pattern};
 use crate::world::World;
 
@@ -374,21 +373,9 @@ pub fn decode_image(path: &Path) -> Result<ImageTexture, TextureError> {
     if rgb.width() == 0 || rgb.height() == 0 {
         return Err(TextureError::Empty);
     }
-    let to_linear: Vec<f32> = (0..=255u8)
-        .map(|v| srgb_to_linear(f64::from(v) / 255.0) as f32)
-        .collect();
-    let texels = rgb
-        .pixels()
-        .map(|p| {
-            [
-                to_linear[p.0[0] as usize],
-                to_linear[p.0[1] as usize],
-                to_linear[p.0[2] as usize],
-            ]
-        })
-        .collect();
+    let texels: Vec<[u8; 3]> = rgb.pixels().map(|p| p.0).collect();
     let mut texture =
-        ImageTexture::from_linear_texels(rgb.width(), rgb.height(), texels).ok_or(TextureError::Empty)?;
+        ImageTexture::from_srgb8_texels(rgb.width(), rgb.height(), texels).ok_or(TextureError::Empty)?;
     texture.path = path.to_path_buf();
     Ok(texture)
 }

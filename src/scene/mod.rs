@@ -44,6 +44,21 @@ pub struct LoadedScene {
     pub assets_hash: u64,
 }
 
+/// Whether the text at a 1-based line and column is the fraction of a
+/// number (`64.5` where an integer was parsed): RON then reports a
+/// missing comma, which says nothing useful.
+fn fraction_at(text: &str, line: usize, column: usize) -> bool {
+    let Some(line_text) = text.lines().nth(line.saturating_sub(1)) else {
+        return false;
+    };
+    let chars: Vec<char> = line_text.chars().collect();
+    let at = column.saturating_sub(1);
+    chars.get(at) == Some(&'.')
+        && at > 0
+        && chars[at - 1].is_ascii_digit()
+        && chars.get(at + 1).is_some_and(char::is_ascii_digit)
+}
+
 /// Largest scene file read, in bytes; a longer (or endless) file is an
 /// error before it fills memory.
 pub const MAX_SCENE_FILE_BYTES: u64 = 512 * 1024 * 1024;
@@ -105,6 +120,9 @@ pub fn load_scene_text(
                 "the file nests deeper than rtx reads ({} levels of brackets); groups may nest at most {} deep",
                 description::PARSE_NESTING_LIMIT,
                 validate::MAX_GROUP_DEPTH
+            ),
+            other if fraction_at(text, error.span.start.line, error.span.start.col) => format!(
+                "{other}: a whole number is expected here (widths, heights, depths and seeds are integers); drop the fraction"
             ),
             other => other.to_string(),
         },

@@ -83,7 +83,12 @@ pub fn read_obj(path: &Path, smooth: bool) -> Result<ReadMesh, MeshError> {
     let (models, _) = tobj::load_obj_buf(&mut BufReader::new(file), &options, |_| {
         Ok((Vec::new(), HashMap::new()))
     })
-    .map_err(|error| MeshError::Invalid(error.to_string()))?;
+    .map_err(|error| match first_bad_face(path) {
+        Some(line) => MeshError::Invalid(format!(
+            "{error} (line {line}: a face names a vertex that does not exist)"
+        )),
+        None => MeshError::Invalid(error.to_string()),
+    })?;
     let mut positions = Vec::new();
     let mut normals = Vec::new();
     let mut uvs = Vec::new();
@@ -175,6 +180,33 @@ pub fn read_obj(path: &Path, smooth: bool) -> Result<ReadMesh, MeshError> {
         closed,
         dropped,
     })
+}
+
+/// The line of the first face that names a vertex not defined before it
+/// (OBJ indices are 1-based, negative ones count back from the last vertex),
+/// to point an error at it.
+fn first_bad_face(path: &Path) -> Option<usize> {
+    use std::io::BufRead as _;
+    let file = std::fs::File::open(path).ok()?;
+    let mut vertices: i64 = 0;
+    for (number, line) in BufReader::new(file).lines().enumerate() {
+        let line = line.ok()?;
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => vertices += 1,
+            Some("f") => {
+                for corner in words {
+                    let index: i64 = corner.split('/').next()?.parse().ok()?;
+                    let resolved = if index < 0 { vertices + index + 1 } else { index };
+                    if resolved < 1 || resolved > vertices {
+                        return Some(number + 1);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    None
 }
 
 /// The bits of a position, to find vertices that coincide.

@@ -3,7 +3,8 @@
 //! anisotropic).
 //!
 //! Image (u, v) runs from the top-left corner (0, 0) to the bottom-right
-//! (1, 1). Level 0 holds the decoded linear texels; each further level
+//! (1, 1). Level 0 holds the decoded texels (8-bit sRGB, looked up through
+//! a table: 3 bytes a texel); each further level
 //! halves the size, every texel the box-filtered mean of the 2x2 (fewer at
 //! odd edges) below it, down to 1x1. The pyramid costs a third more memory
 //! and is what lets a plane at the horizon show its average colour instead
@@ -20,12 +21,56 @@ use crate::color::Color;
 /// footprints are blurred along their short axis instead.
 pub const MAX_ANISOTROPY: usize = 8;
 
+/// How a level stores its texels.
+#[derive(Clone, Debug, PartialEq)]
+enum Texels {
+    /// 8-bit sRGB, 3 bytes a texel, turned linear by a 256-entry table on
+    /// lookup (the decoded image's level 0: a quarter of the memory of
+    /// linear `f32`, and the very same values).
+    Srgb8(Vec<[u8; 3]>),
+    /// Linear `f32` (the filtered levels, and images made in code).
+    Linear(Vec<[f32; 3]>),
+}
+
+impl Texels {
+    fn len(&self) -> usize {
+        match self {
+            Texels::Srgb8(t) => t.len(),
+            Texels::Linear(t) => t.len(),
+        }
+    }
+
+    fn bytes(&self) -> usize {
+        match self {
+            Texels::Srgb8(t) => t.len() * 3,
+            Texels::Linear(t) => t.len() * std::mem::size_of::<[f32; 3]>(),
+        }
+    }
+
+    #[inline]
+    fn get(&self, index: usize) -> [f32; 3] {
+        match self {
+            Texels::Srgb8(t) => {
+                let table = srgb8_to_linear_table();
+                t[index].map(|b| table[usize::from(b)])
+            }
+            Texels::Linear(t) => t[index],
+        }
+    }
+}
+
+/// Linear values of the 256 8-bit sRGB codes, as `f32`.
+fn srgb8_to_linear_table() -> &'static [f32; 256] {
+    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| std::array::from_fn(|v| crate::color::srgb_to_linear(v as f64 / 255.0) as f32))
+}
+
 /// One level of the pyramid.
 #[derive(Clone, Debug, PartialEq)]
 struct MipLevel {
     width: u32,
     height: u32,
-    texels: Vec<[f32; 3]>,
+    texels: Texels,
 }
 
 /// A decoded image in linear RGB with its mip-map pyramid.
@@ -42,6 +87,16 @@ impl ImageTexture {
     /// An image from linear texels, row-major from the top-left, with its
     /// pyramid built.
     pub fn from_linear_texels(width: u32, height: u32, texels: Vec<[f32; 3]>) -> Option<ImageTexture> {
+        Self::with_level_zero(width, height, Texels::Linear(texels))
+    }
+
+    /// An image from 8-bit sRGB texels (as decoded from a file), kept at 3
+    /// bytes a texel, row-major from the top-left, with its pyramid built.
+    pub fn from_srgb8_texels(width: u32, height: u32, texels: Vec<[u8; 3]>) -> Option<ImageTexture> {
+        Self::with_level_zero(width, height, Texels::Srgb8(texels))
+    }
+
+    fn with_level_zero(width: u32, height: u32, texels: Texels) -> Option<ImageTexture> {
         if width == 0 || height == 0 || texels.len() != width as usize * height as usize {
             return None;
         }
@@ -66,10 +121,7 @@ impl ImageTexture {
 
     /// Bytes held by the texels of every level.
     pub fn memory_bytes(&self) -> usize {
-        self.levels
-            .iter()
-            .map(|level| level.texels.len() * std::mem::size_of::<[f32; 3]>())
-            .sum()
+        self.levels.iter().map(|level| level.texels.bytes()).sum()
     }
 
     /// The number of pyramid levels (1 for a 1x1 image).
@@ -153,7 +205,7 @@ impl ImageTexture {
         let level = &self.levels[level];
         let column = wrap_index(x, level.width, wrap_u);
         let row = wrap_index(y, level.height, wrap_v);
-        let t = level.texels[row * level.width as usize + column];
+        let t = level.texels.get(row * level.width as usize + column);
         Color::new(f64::from(t[0]), f64::from(t[1]), f64::from(t[2]))
     }
 
@@ -205,7 +257,7 @@ fn downsample(level: &MipLevel) -> MipLevel {
             let mut count = 0.0f32;
             for sy in (2 * y)..(2 * y + 2).min(level.height) {
                 for sx in (2 * x)..(2 * x + 2).min(level.width) {
-                    let t = level.texels[(sy * level.width + sx) as usize];
+                    let t = level.texels.get((sy * level.width + sx) as usize);
                     for channel in 0..3 {
                         sum[channel] += t[channel];
                     }
@@ -218,7 +270,7 @@ fn downsample(level: &MipLevel) -> MipLevel {
     MipLevel {
         width,
         height,
-        texels,
+        texels: Texels::Linear(texels),
     }
 }
 
