@@ -19,7 +19,16 @@ use rtx::provenance::Provenance;
 use rtx::render::{PixelRect, RenderError, RenderOptions, render};
 use rtx::sampling::SamplerKind;
 use rtx::scene::description::ModeFlag;
-use rtx::scene::{LoadedScene, SceneError, SceneOverrides, load_scene_file};
+use rtx::scene::diagnostics::{MessageFormat, collapse_repeats, sorted_by_position};
+use rtx::scene::{Diagnostic, LoadedScene, SceneError, SceneOverrides, Severity, load_scene_file};
+
+/// `eprintln!` that does not panic when stderr is closed.
+macro_rules! tell {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
 
 #[derive(Parser)]
 #[command(
@@ -28,8 +37,60 @@ use rtx::scene::{LoadedScene, SceneError, SceneOverrides, load_scene_file};
     about = "Render declarative RON scene files with a Whitted ray tracer"
 )]
 struct Cli {
+    /// How scene errors and warnings are printed: human (the source line
+    /// underlined), short (one line each) or json (one object per line);
+    /// auto is human on a terminal and short otherwise.
+    #[arg(long, global = true, value_parser = parse_message_format, default_value = "auto")]
+    message_format: FormatChoice,
     #[command(subcommand)]
     command: Command,
+}
+
+/// `--message-format`, before the terminal is looked at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum FormatChoice {
+    Auto,
+    Human,
+    Short,
+    Json,
+}
+
+fn parse_message_format(name: &str) -> Result<FormatChoice, String> {
+    match name {
+        "auto" => Ok(FormatChoice::Auto),
+        "human" => Ok(FormatChoice::Human),
+        "short" => Ok(FormatChoice::Short),
+        "json" => Ok(FormatChoice::Json),
+        _ => Err(format!(
+            "unknown message format {name:?}; formats are auto, human, short, json"
+        )),
+    }
+}
+
+/// The message format of this run, decided once in `main`.
+static MESSAGE_FORMAT: std::sync::OnceLock<MessageFormat> = std::sync::OnceLock::new();
+
+fn message_format() -> MessageFormat {
+    *MESSAGE_FORMAT.get().unwrap_or(&MessageFormat::Short)
+}
+
+/// Prints diagnostics in file order, repeats collapsed, in this run's
+/// format (the human one shows the source lines, read from the file).
+fn print_diagnostics(diagnostics: &[Diagnostic]) {
+    let format = message_format();
+    let sorted = collapse_repeats(&sorted_by_position(diagnostics));
+    let mut sources: std::collections::HashMap<String, Option<String>> = std::collections::HashMap::new();
+    for diagnostic in &sorted {
+        let source = match format {
+            MessageFormat::Human { .. } => sources
+                .entry(diagnostic.file.clone())
+                .or_insert_with(|| rtx::scene::read_scene_file(Path::new(&diagnostic.file)).ok())
+                .as_deref(),
+            _ => None,
+        };
+        let text = diagnostic.formatted(format, source);
+        tell!("{}", text.trim_end_matches('\n'));
+    }
 }
 
 #[derive(Subcommand)]
@@ -208,14 +269,6 @@ fn parse_mode_flag(name: &str) -> Result<ModeFlag, String> {
     })
 }
 
-/// `eprintln!` that does not panic when stderr is closed.
-macro_rules! tell {
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
-    }};
-}
-
 fn main() -> ExitCode {
     // A panic is a bug in rtx: say so, and exit 1 as documented (not 101).
     std::panic::set_hook(Box::new(|info| {
@@ -229,6 +282,18 @@ fn main() -> ExitCode {
         std::process::exit(130);
     });
     let cli = Cli::parse();
+    let format = match cli.message_format {
+        FormatChoice::Auto if std::io::stderr().is_terminal() => MessageFormat::Human {
+            color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+        },
+        FormatChoice::Auto | FormatChoice::Short => MessageFormat::Short,
+        FormatChoice::Human => MessageFormat::Human {
+            color: std::io::stderr().is_terminal()
+                && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+        },
+        FormatChoice::Json => MessageFormat::Json,
+    };
+    let _ = MESSAGE_FORMAT.set(format);
     let result = match cli.command {
         Command::Render(args) => run_render(args),
         Command::Converge(args) => run_converge(args),
@@ -238,7 +303,35 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            tell!("rtx: {error:#}");
+            let scene_error = error.chain().find_map(|cause| cause.downcast_ref::<SceneError>());
+            match scene_error {
+                Some(SceneError::Invalid { diagnostics }) => {
+                    print_diagnostics(diagnostics);
+                    if message_format() != MessageFormat::Json {
+                        let errors = diagnostics
+                            .iter()
+                            .filter(|d| d.severity == Severity::Error)
+                            .count();
+                        tell!(
+                            "rtx: {errors} error{} in scene",
+                            if errors == 1 { "" } else { "s" }
+                        );
+                    }
+                }
+                Some(SceneError::Syntax {
+                    file,
+                    location,
+                    message,
+                }) if message_format() != MessageFormat::Short => print_diagnostics(&[Diagnostic {
+                    severity: Severity::Error,
+                    file: file.clone(),
+                    path: String::new(),
+                    location: Some(*location),
+                    end: None,
+                    message: message.clone(),
+                }]),
+                _ => tell!("rtx: {error:#}"),
+            }
             ExitCode::from(exit_status(&error))
         }
     }
@@ -264,9 +357,7 @@ fn exit_status(error: &anyhow::Error) -> u8 {
 }
 
 fn print_warnings(loaded: &LoadedScene) {
-    for warning in rtx::scene::diagnostics::collapse_repeats(&loaded.warnings) {
-        tell!("{warning}");
-    }
+    print_diagnostics(&loaded.warnings);
 }
 
 /// `rtx diff`: exit 0 within tolerance, 1 beyond, 2 when it cannot compare.

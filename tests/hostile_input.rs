@@ -338,3 +338,46 @@ fn a_fractional_integer_says_an_integer_is_expected() {
         _ => panic!("a fraction for an integer is a syntax error"),
     }
 }
+
+#[test]
+fn diagnostics_come_in_file_order_as_human_short_or_json() {
+    let dir = scratch_dir("message_formats");
+    let path = dir.join("d.ron");
+    std::fs::write(
+        &path,
+        "(\n  materials: {\"floor\": ()},\n  objects: [\n    Sphere(radius: -1),\n    Sphere(material: \"flor\"),\n  ],\n)\n",
+    )
+    .expect("write");
+    let run = |format: &str| {
+        let output = rtx()
+            .args(["--message-format", format, "check"])
+            .arg(&path)
+            .output()
+            .expect("run rtx");
+        assert_eq!(output.status.code(), Some(2));
+        String::from_utf8_lossy(&output.stderr).into_owned()
+    };
+    let human = run("human");
+    assert!(human.contains(" 5 |     Sphere(material: \"flor\"),"), "{human}");
+    assert!(
+        human.contains("^^^^^^^^^^^^^^^^"),
+        "the whole field is underlined: {human}"
+    );
+    assert!(human.contains("= help: did you mean \"floor\"?"), "{human}");
+    let short = run("short");
+    let lines: Vec<&str> = short.lines().collect();
+    assert!(
+        lines[0].contains(":2:15: warning")
+            && lines[1].contains(":4:12: error")
+            && lines[2].contains(":5:12: error"),
+        "{short}"
+    );
+    let json = run("json");
+    let objects: Vec<&str> = json.lines().collect();
+    assert_eq!(objects.len(), 3, "{json}");
+    assert!(
+        objects[2].contains("\"line\":5,\"column\":12,\"end_line\":5,\"end_column\":28"),
+        "{json}"
+    );
+    assert!(objects[2].contains("\"path\":\"objects[1].material\""), "{json}");
+}

@@ -158,6 +158,9 @@ pub fn load_assets(
             file: file.to_string(),
             path: element_path.to_string(),
             location: source_map.locate(element_path),
+            end: source_map
+                .span(element_path)
+                .map(|s| source_map.location_of(s.end)),
             message,
         });
     };

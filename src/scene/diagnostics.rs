@@ -19,6 +19,8 @@ pub struct Diagnostic {
     pub file: String,
     pub path: String,
     pub location: Option<Location>,
+    /// Where the element's text ends (the end of its span), when located.
+    pub end: Option<Location>,
     pub message: String,
 }
 
@@ -133,6 +135,7 @@ pub fn collapse_repeats(diagnostics: &[Diagnostic]) -> Vec<Diagnostic> {
             notes.push(Diagnostic {
                 path: String::new(),
                 location: None,
+                end: None,
                 message: format!(
                     "... and {} more like the last: {}",
                     count - REPEATS_SHOWN,
@@ -148,6 +151,139 @@ pub fn collapse_repeats(diagnostics: &[Diagnostic]) -> Vec<Diagnostic> {
 
 /// How many diagnostics of one kind are shown before the rest are counted.
 pub const REPEATS_SHOWN: usize = 3;
+
+/// Diagnostics in file order (unlocated ones last), so a reader meets
+/// them as they meet the file.
+pub fn sorted_by_position(diagnostics: &[Diagnostic]) -> Vec<Diagnostic> {
+    let mut sorted = diagnostics.to_vec();
+    sorted.sort_by_key(|d| (d.location.is_none(), d.location));
+    sorted
+}
+
+/// How diagnostics are printed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MessageFormat {
+    /// rustc-style: the source line with the element underlined, and the
+    /// suggestion as a help note.
+    Human { color: bool },
+    /// `file:line:col: severity: path: message`, one line each.
+    Short,
+    /// One JSON object per line, for editors and CI annotations.
+    Json,
+}
+
+impl Diagnostic {
+    fn severity_name(&self) -> &'static str {
+        match self.severity {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        }
+    }
+
+    /// The message and, split off it, a "did you mean" suggestion.
+    fn message_and_help(&self) -> (&str, Option<&str>) {
+        match self.message.split_once("; did you mean ") {
+            Some((message, suggestion)) => (message, Some(suggestion)),
+            None => (&self.message, None),
+        }
+    }
+
+    /// The diagnostic as one JSON object.
+    pub fn to_json(&self) -> String {
+        fn escape(text: &str) -> String {
+            let mut out = String::with_capacity(text.len() + 2);
+            for c in text.chars() {
+                match c {
+                    '"' => out.push_str("\\\""),
+                    '\\' => out.push_str("\\\\"),
+                    '\n' => out.push_str("\\n"),
+                    c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+                    c => out.push(c),
+                }
+            }
+            out
+        }
+        let number = |v: Option<u32>| v.map_or("null".to_string(), |v| v.to_string());
+        format!(
+            "{{\"file\":\"{}\",\"line\":{},\"column\":{},\"end_line\":{},\"end_column\":{},\"severity\":\"{}\",\"path\":\"{}\",\"message\":\"{}\"}}",
+            escape(&self.file),
+            number(self.location.map(|l| l.line)),
+            number(self.location.map(|l| l.column)),
+            number(self.end.map(|l| l.line)),
+            number(self.end.map(|l| l.column)),
+            self.severity_name(),
+            escape(&self.path),
+            escape(&self.message)
+        )
+    }
+
+    /// The diagnostic rustc-style, with the line of `source` it points at
+    /// and the element underlined up to its end (or the line's end).
+    pub fn to_human(&self, source: Option<&str>, color: bool) -> String {
+        let paint = |code: &str, text: &str| {
+            if color {
+                format!("\u{1b}[{code}m{text}\u{1b}[0m")
+            } else {
+                text.to_string()
+            }
+        };
+        let severity_color = match self.severity {
+            Severity::Error => "1;31",
+            Severity::Warning => "1;33",
+        };
+        let (message, help) = self.message_and_help();
+        let mut out = format!("{}: ", paint(severity_color, self.severity_name()));
+        if !self.path.is_empty() {
+            out.push_str(&paint("1", &format!("{}: ", self.path)));
+        }
+        out.push_str(&paint("1", message));
+        out.push('\n');
+        if let Some(location) = self.location {
+            out.push_str(&format!(
+                "  {} {}:{}\n",
+                paint("1;34", "-->"),
+                self.file,
+                location
+            ));
+            let line_text = source.and_then(|s| s.lines().nth(location.line as usize - 1));
+            if let Some(line_text) = line_text {
+                let number = location.line.to_string();
+                let gutter = " ".repeat(number.len());
+                let start = location.column as usize - 1;
+                let length = line_text.chars().count();
+                let end = match self.end {
+                    Some(end) if end.line == location.line => (end.column as usize - 1).max(start + 1),
+                    _ => length.max(start + 1),
+                };
+                out.push_str(&format!(" {gutter} {}\n", paint("1;34", "|")));
+                out.push_str(&format!(
+                    " {} {} {line_text}\n",
+                    paint("1;34", &number),
+                    paint("1;34", "|")
+                ));
+                out.push_str(&format!(
+                    " {gutter} {} {}{}\n",
+                    paint("1;34", "|"),
+                    " ".repeat(start),
+                    paint(severity_color, &"^".repeat(end - start))
+                ));
+            }
+        }
+        if let Some(help) = help {
+            out.push_str(&format!("  = {}: did you mean {help}\n", paint("1", "help")));
+        }
+        out
+    }
+
+    /// The diagnostic in `format`.
+    pub fn formatted(&self, format: MessageFormat, source: Option<&str>) -> String {
+        match format {
+            MessageFormat::Human { color } => self.to_human(source, color),
+            MessageFormat::Short => format!("{self}\n"),
+            MessageFormat::Json => format!("{}\n", self.to_json()),
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {

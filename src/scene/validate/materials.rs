@@ -58,6 +58,7 @@ impl Validator<'_> {
                 file: self.file.to_string(),
                 path: first.clone(),
                 location: self.source_map.locate(&again).or(first_at),
+                end: None,
                 message,
             });
         }

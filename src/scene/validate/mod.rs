@@ -150,10 +150,12 @@ fn field<P: PathText>(path: P, name: &str) -> Field<'_, P> {
 impl Validator<'_> {
     fn report(&mut self, severity: Severity, path: impl PathText, message: String) {
         let path = path.text();
+        let span = self.source_map.span(&path);
         self.diagnostics.push(Diagnostic {
             severity,
             file: self.file.to_string(),
-            location: self.source_map.locate(&path),
+            location: span.map(|s| self.source_map.location_of(s.start)),
+            end: span.map(|s| self.source_map.location_of(s.end)),
             path,
             message,
         });
