@@ -29,6 +29,14 @@ pub fn srgb_to_linear(encoded: f64) -> f64 {
 
 /// Clamps to [0, 1] and encodes one channel as an 8-bit sRGB value.
 /// Non-finite input encodes as 0; the renderer counts such values first.
+/// A linear value as 16-bit sRGB (clamped to [0, 1]; non-finite is 0).
+pub fn encode_srgb16(linear: f64) -> u16 {
+    if !linear.is_finite() {
+        return 0;
+    }
+    (linear_to_srgb(linear.clamp(0.0, 1.0)) * 65535.0 + 0.5).floor() as u16
+}
+
 pub fn encode_srgb8(linear: f64) -> u8 {
     if !linear.is_finite() {
         return 0;

@@ -112,9 +112,14 @@ enum Command {
 struct RenderArgs {
     /// Scene file (.ron).
     scene: PathBuf,
-    /// Output image; the extension (.png or .bmp) picks the format.
+    /// Output image; the extension picks the format: .png (8-bit sRGB),
+    /// .bmp, .exr (linear float).
     #[arg(short, long)]
     output: PathBuf,
+    /// Output format regardless of the extension: png, png16 (16-bit
+    /// sRGB), bmp, exr (linear 32-bit float).
+    #[arg(long, value_parser = parse_output_format)]
+    format: Option<OutputFormat>,
     /// Override the image width in pixels.
     #[arg(long)]
     width: Option<u32>,
@@ -224,6 +229,18 @@ fn parse_limit(text: &str) -> Result<f64, String> {
         Ok(value) if value.is_finite() && value >= 0.0 => Ok(value),
         Ok(value) => Err(format!("must be a finite number >= 0, got {value}")),
         Err(_) => Err(format!("expected a number, got {text:?}")),
+    }
+}
+
+fn parse_output_format(name: &str) -> Result<OutputFormat, String> {
+    match name.to_ascii_lowercase().as_str() {
+        "png" => Ok(OutputFormat::Png),
+        "png16" => Ok(OutputFormat::Png16),
+        "bmp" => Ok(OutputFormat::Bmp),
+        "exr" => Ok(OutputFormat::Exr),
+        _ => Err(format!(
+            "unknown format {name:?}; formats are png, png16, bmp, exr"
+        )),
     }
 }
 
@@ -428,7 +445,9 @@ fn run_check(scene: &Path) -> anyhow::Result<()> {
 
 fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     // Refuse a bad output name before any work is done.
-    OutputFormat::from_path(&args.output)?;
+    if args.format.is_none() {
+        OutputFormat::from_path(&args.output)?;
+    }
     let overrides = SceneOverrides {
         width: args.width,
         height: args.height,
@@ -479,13 +498,7 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         &command_line(),
     )
     .with_assets_hash(loaded.assets_hash);
-    write_image_atomically(
-        &args.output,
-        framebuffer.width,
-        framebuffer.height,
-        &framebuffer.to_srgb8(),
-        Some(&provenance),
-    )?;
+    rtx::output::write_film_atomically(&args.output, args.format, &framebuffer, Some(&provenance))?;
     if !args.quiet {
         say!("{}: {stats}", args.output.display());
     }

@@ -1,8 +1,16 @@
-//! Writing images: format from the file extension, atomically.
+//! Writing images: format from the file extension (or `--format`),
+//! atomically.
 //!
-//! The image is encoded into a temporary file beside the target and renamed
-//! over it only once complete, so a failed or interrupted render never leaves
-//! a truncated file and never clobbers an existing one.
+//! - `.png`: 8-bit sRGB, with provenance text chunks (the default);
+//! - `--format png16`: 16-bit sRGB PNG, with provenance;
+//! - `.bmp`: 8-bit sRGB, no provenance (BMP has no place for text);
+//! - `.exr`: linear RGB, 32-bit float, unclamped: what compositors and a
+//!   merge of tiles before tone mapping need.
+//!
+//! The image is encoded in memory, written to a temporary file beside the
+//! target and renamed over it only once complete, so a failed or
+//! interrupted render never leaves a truncated file and never clobbers an
+//! existing one.
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -13,15 +21,18 @@ use crate::provenance::Provenance;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OutputFormat {
     Png,
+    Png16,
     Bmp,
+    Exr,
 }
 
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
-    #[error("cannot write {}: unsupported extension {extension:?}; use .png or .bmp", path.display())]
+    #[error("cannot write {}: unsupported extension {extension:?}; use .png, .bmp or .exr", path.display())]
     UnsupportedExtension { path: PathBuf, extension: String },
-    #[error("cannot write {}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
+    /// The cause is in the message only, so it is printed once.
+    #[error("cannot write {}: {cause}", path.display())]
+    Io { path: PathBuf, cause: std::io::Error },
     #[error("cannot encode {}: {message}", path.display())]
     Encode { path: PathBuf, message: String },
 }
@@ -37,12 +48,94 @@ impl OutputFormat {
         match extension.as_str() {
             "png" => Ok(OutputFormat::Png),
             "bmp" => Ok(OutputFormat::Bmp),
+            "exr" => Ok(OutputFormat::Exr),
             _ => Err(OutputError::UnsupportedExtension {
                 path: path.to_path_buf(),
                 extension,
             }),
         }
     }
+}
+
+/// Writes a linear film to `path` in `format` (or the extension's), with
+/// `provenance` where the format has room for it.
+pub fn write_film_atomically(
+    path: &Path,
+    format: Option<OutputFormat>,
+    film: &crate::film::Framebuffer,
+    provenance: Option<&Provenance>,
+) -> Result<(), OutputError> {
+    let format = match format {
+        Some(format) => format,
+        None => OutputFormat::from_path(path)?,
+    };
+    let encode_error = |message: String| OutputError::Encode {
+        path: path.to_path_buf(),
+        message,
+    };
+    match format {
+        OutputFormat::Png | OutputFormat::Bmp => write_encoded(
+            path,
+            format,
+            film.width,
+            film.height,
+            &film.to_srgb8(),
+            provenance,
+        ),
+        OutputFormat::Png16 => {
+            let samples: Vec<u16> = film
+                .pixels
+                .iter()
+                .flat_map(|c| [c.x, c.y, c.z])
+                .map(crate::color::encode_srgb16)
+                .collect();
+            let bytes = encode_png16(film.width, film.height, &samples, provenance).map_err(encode_error)?;
+            write_bytes_atomically(path, &bytes)
+        }
+        OutputFormat::Exr => {
+            // Native-endian f32 bytes, as the encoder takes them.
+            let samples: Vec<u8> = film
+                .pixels
+                .iter()
+                .flat_map(|c| [c.x, c.y, c.z])
+                .flat_map(|v| (if v.is_finite() { v as f32 } else { 0.0 }).to_ne_bytes())
+                .collect();
+            let mut bytes = Vec::new();
+            let encoder = image::codecs::openexr::OpenExrEncoder::new(std::io::Cursor::new(&mut bytes));
+            image::ImageEncoder::write_image(
+                encoder,
+                &samples,
+                film.width,
+                film.height,
+                image::ExtendedColorType::Rgb32F,
+            )
+            .map_err(|e| encode_error(e.to_string()))?;
+            write_bytes_atomically(path, &bytes)
+        }
+    }
+}
+
+fn encode_png16(
+    width: u32,
+    height: u32,
+    samples: &[u16],
+    provenance: Option<&Provenance>,
+) -> Result<Vec<u8>, String> {
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Sixteen);
+    encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    for (key, value) in provenance.map(Provenance::entries).into_iter().flatten() {
+        encoder
+            .add_itxt_chunk(key.to_string(), value.to_string())
+            .map_err(|e| e.to_string())?;
+    }
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    let big_endian: Vec<u8> = samples.iter().flat_map(|v| v.to_be_bytes()).collect();
+    writer.write_image_data(&big_endian).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())?;
+    Ok(bytes)
 }
 
 /// Writes 8-bit sRGB pixels (`width * height * 3` bytes) to `path`; a PNG
@@ -55,18 +148,18 @@ pub fn write_image_atomically(
     provenance: Option<&Provenance>,
 ) -> Result<(), OutputError> {
     let format = OutputFormat::from_path(path)?;
-    let io_error = |source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let directory = match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    write_encoded(path, format, width, height, rgb, provenance)
+}
+
+/// Encodes 8-bit sRGB pixels as `format` (PNG or BMP) and writes them.
+fn write_encoded(
+    path: &Path,
+    format: OutputFormat,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+    provenance: Option<&Provenance>,
+) -> Result<(), OutputError> {
     if rgb.len() != width as usize * height as usize * 3 {
         return Err(OutputError::Encode {
             path: path.to_path_buf(),
@@ -79,6 +172,23 @@ pub fn write_image_atomically(
         path: path.to_path_buf(),
         message,
     })?;
+    write_bytes_atomically(path, &encoded)
+}
+
+/// Writes finished file bytes through a temporary file and a rename.
+fn write_bytes_atomically(path: &Path, encoded: &[u8]) -> Result<(), OutputError> {
+    let io_error = |cause| OutputError::Io {
+        path: path.to_path_buf(),
+        cause,
+    };
+    let directory = match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     remove_stale_temporaries(&directory, &file_name);
     // Unique per process and per write, so two threads writing the same
     // path never share a temporary file.
@@ -94,7 +204,7 @@ pub fn write_image_atomically(
     let result = (|| {
         let file = std::fs::File::create(&temporary).map_err(io_error)?;
         let mut writer = BufWriter::new(file);
-        writer.write_all(&encoded).map_err(io_error)?;
+        writer.write_all(encoded).map_err(io_error)?;
         let file = writer
             .into_inner()
             .map_err(|error| io_error(error.into_error()))?;
@@ -176,6 +286,9 @@ fn encode(
             let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
             writer.write_image_data(rgb).map_err(|e| e.to_string())?;
             writer.finish().map_err(|e| e.to_string())?;
+        }
+        OutputFormat::Png16 | OutputFormat::Exr => {
+            return Err("16-bit PNG and EXR are written from the linear film".to_string());
         }
         OutputFormat::Bmp => {
             let image = image::RgbImage::from_raw(width, height, rgb.to_vec())

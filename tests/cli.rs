@@ -92,7 +92,7 @@ fn unknown_output_extension_is_refused_before_rendering() {
     let scene = scenes_dir().join("minimal.ron");
     let output = render(&scene, &out, &[]);
     assert_eq!(output.status.code(), Some(2));
-    assert!(text(&output).contains(".png or .bmp"), "{}", text(&output));
+    assert!(text(&output).contains(".png, .bmp or .exr"), "{}", text(&output));
     assert!(!out.exists());
 }
 

@@ -209,7 +209,7 @@ impl ConvergenceReport {
     pub fn write(&self, directory: &Path) -> Result<Vec<PathBuf>, crate::output::OutputError> {
         let io_error = |path: &Path| {
             let path = path.to_path_buf();
-            move |source| crate::output::OutputError::Io { path, source }
+            move |cause| crate::output::OutputError::Io { path, cause }
         };
         std::fs::create_dir_all(directory).map_err(io_error(directory))?;
         let csv = directory.join("convergence.csv");
