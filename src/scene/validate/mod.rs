@@ -92,12 +92,13 @@ pub fn validate(
         file,
         source_map,
         diagnostics: Vec::new(),
+        repeats: std::collections::HashMap::new(),
     };
     // Objects are consumed one by one, so a large scene's description and
     // its world are not both in memory whole.
     let objects = std::mem::take(&mut description.objects);
     let scene = validator.scene(&description, objects, overrides);
-    (scene, validator.diagnostics)
+    (scene, validator.finish())
 }
 
 /// Collects findings while the element validators walk the description.
@@ -105,7 +106,13 @@ struct Validator<'a> {
     file: &'a str,
     source_map: &'a SourceMap<'a>,
     diagnostics: Vec<Diagnostic>,
+    /// How often each (is error, message) was reported.
+    repeats: std::collections::HashMap<(bool, String), usize>,
 }
+
+/// Diagnostics kept per message; the rest are counted (see
+/// [`Validator::finish`]).
+const REPEATS_KEPT: usize = 3;
 
 fn vector(t: Triple) -> DVec3 {
     DVec3::new(t.0, t.1, t.2)
@@ -148,7 +155,44 @@ fn field<P: PathText>(path: P, name: &str) -> Field<'_, P> {
 }
 
 impl Validator<'_> {
+    /// The findings, with one note per message reported more than
+    /// [`REPEATS_KEPT`] times counting the rest.
+    fn finish(self) -> Vec<Diagnostic> {
+        let mut diagnostics = self.diagnostics;
+        let mut counted: Vec<_> = self
+            .repeats
+            .into_iter()
+            .filter(|(_, n)| *n > REPEATS_KEPT)
+            .collect();
+        counted.sort();
+        for ((is_error, message), count) in counted {
+            diagnostics.push(Diagnostic {
+                severity: if is_error {
+                    Severity::Error
+                } else {
+                    Severity::Warning
+                },
+                file: self.file.to_string(),
+                path: String::new(),
+                location: None,
+                end: None,
+                message: format!("... and {} more like the last: {message}", count - REPEATS_KEPT),
+            });
+        }
+        diagnostics
+    }
+
     fn report(&mut self, severity: Severity, path: impl PathText, message: String) {
+        // Past a few of one message, only count: a file of millions of
+        // identical mistakes must not hold millions of diagnostics.
+        let repeats = self
+            .repeats
+            .entry((severity == Severity::Error, message.clone()))
+            .or_insert(0);
+        *repeats += 1;
+        if *repeats > REPEATS_KEPT {
+            return;
+        }
         let path = path.text();
         let span = self.source_map.span(&path);
         self.diagnostics.push(Diagnostic {

@@ -20,19 +20,12 @@ impl Validator<'_> {
         render: &RenderDescription,
         overrides: &SceneOverrides,
     ) -> (RenderMode, SamplingSettings, u32) {
-        let mut flags: Vec<(ModeFlag, String)> = match &render.mode {
-            Some(mode) => mode
-                .iter()
-                .enumerate()
-                .map(|(i, f)| (*f, format!("render.mode[{i}]")))
-                .collect(),
-            None => DEFAULT_MODE
-                .iter()
-                .map(|f| (*f, "render.mode".to_string()))
-                .collect(),
+        let mut flags: Vec<(ModeFlag, Option<usize>)> = match &render.mode {
+            Some(mode) => mode.iter().enumerate().map(|(i, f)| (*f, Some(i))).collect(),
+            None => DEFAULT_MODE.iter().map(|f| (*f, None)).collect(),
         };
         for flag in &overrides.enable {
-            flags.push((*flag, "render.mode".to_string()));
+            flags.push((*flag, None));
         }
         flags.retain(|(flag, _)| !overrides.disable.contains(flag));
         let mut mode = RenderMode::default();
@@ -43,7 +36,12 @@ impl Validator<'_> {
         };
         let mut antialiasing: Option<ModeFlag> = None;
         let mut soft_shadow: Option<ModeFlag> = None;
-        for (flag, path) in &flags {
+        // A flag's element path, made only when a finding needs it.
+        let path_of = |index: &Option<usize>| match index {
+            Some(i) => format!("render.mode[{i}]"),
+            None => "render.mode".to_string(),
+        };
+        for (flag, index) in &flags {
             match flag {
                 ModeFlag::FullPhong => mode.full_phong = true,
                 ModeFlag::Shadow => mode.shadow = true,
@@ -53,7 +51,7 @@ impl Validator<'_> {
                 ModeFlag::SSAA4 | ModeFlag::SSAA16 | ModeFlag::SSAA36 | ModeFlag::SSAA64 => {
                     match antialiasing {
                         Some(previous) if previous != *flag => self.error(
-                            path,
+                            &path_of(index),
                             format!("{flag} conflicts with {previous}; keep one anti-aliasing flag"),
                         ),
                         _ => {
@@ -65,7 +63,7 @@ impl Validator<'_> {
                 ModeFlag::SoftShadowLow | ModeFlag::SoftShadowHigh | ModeFlag::SoftShadowExtreme => {
                     match soft_shadow {
                         Some(previous) if previous != *flag => self.error(
-                            path,
+                            &path_of(index),
                             format!("{flag} conflicts with {previous}; keep one soft-shadow flag"),
                         ),
                         _ => {
@@ -80,7 +78,7 @@ impl Validator<'_> {
             let path = flags
                 .iter()
                 .find(|(flag, _)| flag.soft_shadow_rays().is_some())
-                .map_or("render.mode".to_string(), |(_, path)| path.clone());
+                .map_or("render.mode".to_string(), |(_, index)| path_of(index));
             self.error(
                 &path,
                 "soft shadows need the Shadow flag; add Shadow to render.mode",
