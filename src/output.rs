@@ -89,7 +89,15 @@ pub fn write_film_atomically(
                 .flat_map(|c| [c.x, c.y, c.z])
                 .map(crate::color::encode_srgb16)
                 .collect();
-            let bytes = encode_png16(film.width, film.height, &samples, provenance).map_err(encode_error)?;
+            let big_endian: Vec<u8> = samples.iter().flat_map(|v| v.to_be_bytes()).collect();
+            let bytes = encode_png(
+                film.width,
+                film.height,
+                png::BitDepth::Sixteen,
+                &big_endian,
+                provenance,
+            )
+            .map_err(encode_error)?;
             write_bytes_atomically(path, &bytes)
         }
         OutputFormat::Exr => {
@@ -115,16 +123,19 @@ pub fn write_film_atomically(
     }
 }
 
-fn encode_png16(
+/// A PNG of RGB `data` (8-bit samples, or 16-bit big-endian ones) with
+/// the provenance text chunks.
+fn encode_png(
     width: u32,
     height: u32,
-    samples: &[u16],
+    depth: png::BitDepth,
+    data: &[u8],
     provenance: Option<&Provenance>,
 ) -> Result<Vec<u8>, String> {
     let mut bytes = Vec::new();
     let mut encoder = png::Encoder::new(&mut bytes, width, height);
     encoder.set_color(png::ColorType::Rgb);
-    encoder.set_depth(png::BitDepth::Sixteen);
+    encoder.set_depth(depth);
     encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
     for (key, value) in provenance.map(Provenance::entries).into_iter().flatten() {
         encoder
@@ -132,8 +143,7 @@ fn encode_png16(
             .map_err(|e| e.to_string())?;
     }
     let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
-    let big_endian: Vec<u8> = samples.iter().flat_map(|v| v.to_be_bytes()).collect();
-    writer.write_image_data(&big_endian).map_err(|e| e.to_string())?;
+    writer.write_image_data(data).map_err(|e| e.to_string())?;
     writer.finish().map_err(|e| e.to_string())?;
     Ok(bytes)
 }
@@ -274,18 +284,7 @@ fn encode(
     let mut bytes = Vec::new();
     match format {
         OutputFormat::Png => {
-            let mut encoder = png::Encoder::new(&mut bytes, width, height);
-            encoder.set_color(png::ColorType::Rgb);
-            encoder.set_depth(png::BitDepth::Eight);
-            encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-            for (key, value) in provenance.map(Provenance::entries).into_iter().flatten() {
-                encoder
-                    .add_itxt_chunk(key.to_string(), value.to_string())
-                    .map_err(|e| e.to_string())?;
-            }
-            let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
-            writer.write_image_data(rgb).map_err(|e| e.to_string())?;
-            writer.finish().map_err(|e| e.to_string())?;
+            bytes = encode_png(width, height, png::BitDepth::Eight, rgb, provenance)?;
         }
         OutputFormat::Png16 | OutputFormat::Exr => {
             return Err("16-bit PNG and EXR are written from the linear film".to_string());
