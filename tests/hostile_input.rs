@@ -381,3 +381,71 @@ fn diagnostics_come_in_file_order_as_human_short_or_json() {
     );
     assert!(objects[2].contains("\"path\":\"objects[1].material\""), "{json}");
 }
+
+/// A scene of `count` capped hyperboloids under four lights, some lights
+/// inside some solids: the case whose light-inside-solid check was
+/// quadratic. `unknown_names` gives every object a long material name that
+/// is not defined, the case whose "did you mean" was quadratic.
+fn many_object_scene(count: usize, unknown_names: bool) -> String {
+    let mut text = String::from("(\n  lights: [\n");
+    for i in 0..4 {
+        text.push_str(&format!("    Point(position: ({}, 0.5, 0)),\n", i * 3));
+    }
+    text.push_str("  ],\n  materials: {\n");
+    for i in 0..50 {
+        text.push_str(&format!("    \"material_number_{i:04}_with_a_long_name\": (),\n"));
+    }
+    text.push_str("  },\n  objects: [\n");
+    for i in 0..count {
+        let material = if unknown_names {
+            format!("missing_material_{i:08}_with_an_even_longer_name")
+        } else {
+            format!("material_number_{:04}_with_a_long_name", i % 50)
+        };
+        text.push_str(&format!(
+            "    Hyperboloid(material: \"{material}\", transform: (translate: ({}, 0, {}))),\n",
+            i % 1000,
+            i / 1000
+        ));
+    }
+    text.push_str("  ],\n)\n");
+    text
+}
+
+/// The least of three timings of `load_scene_text`, in seconds.
+fn fastest_load_seconds(text: &str) -> f64 {
+    (0..3)
+        .map(|_| {
+            let start = std::time::Instant::now();
+            let result = load_scene_text(text, "many.ron", &SceneOverrides::default());
+            let seconds = start.elapsed().as_secs_f64();
+            drop(result);
+            seconds
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn validation_time_grows_linearly_with_the_object_count() {
+    // Regression: the light-inside-solid warning rescanned every primitive
+    // for each hyperboloid and light, and "did you mean" ran an unbounded
+    // edit distance against every candidate: 20,000 objects took 30 s.
+    // Ten times the objects must cost about ten times the time, not a
+    // hundred. A ratio of two sizes in one run, not an absolute time; the
+    // bound of 25 leaves room for a loaded machine and for cache effects.
+    for unknown_names in [false, true] {
+        let small = many_object_scene(10_000, unknown_names);
+        let large = many_object_scene(100_000, unknown_names);
+        let result = load_scene_text(&large, "many.ron", &SceneOverrides::default());
+        assert_eq!(
+            result.is_err(),
+            unknown_names,
+            "valid scene loads; unknown names fail"
+        );
+        let ratio = fastest_load_seconds(&large) / fastest_load_seconds(&small);
+        assert!(
+            ratio < 25.0,
+            "100,000 objects took {ratio:.1}x the time of 10,000 (unknown names: {unknown_names})"
+        );
+    }
+}

@@ -76,33 +76,74 @@ fn format_errors(diagnostics: &[Diagnostic]) -> String {
 
 /// Levenshtein distance, for "did you mean" suggestions.
 pub fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
     let b: Vec<char> = b.chars().collect();
-    let mut previous: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut current = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let substitution = previous[j] + usize::from(ca != *cb);
-            current.push(substitution.min(previous[j + 1] + 1).min(current[j] + 1));
-        }
-        previous = current;
-    }
-    previous[b.len()]
+    edit_distance_within(&a, &b, a.len().max(b.len()), &mut Vec::new()).unwrap_or(usize::MAX)
 }
 
-/// The closest candidate to `name`, if it is close enough to be a typo.
+/// The Levenshtein distance of `a` and `b` if it is at most `limit`, else
+/// `None`. Only the diagonal band of width `2 * limit + 1` can hold such a
+/// distance, and a row whose least entry exceeds `limit` ends the search,
+/// so the cost is O(min(|a|, |b|) * limit) and usually far less. `row`
+/// is scratch space reused between calls.
+fn edit_distance_within(a: &[char], b: &[char], limit: usize, row: &mut Vec<usize>) -> Option<usize> {
+    if a.len().abs_diff(b.len()) > limit {
+        return None;
+    }
+    let beyond = limit + 1;
+    row.clear();
+    row.extend((0..=b.len()).map(|j| j.min(beyond)));
+    for (i, ca) in a.iter().enumerate() {
+        let first = (i + 1).saturating_sub(limit);
+        let last = (i + 1 + limit).min(b.len());
+        // `diagonal` is row[j - 1] of the previous row.
+        let mut diagonal = row[first.saturating_sub(1)];
+        if first == 0 {
+            row[0] = (i + 1).min(beyond);
+        } else {
+            // Left of the band counts as beyond the limit.
+            row[first - 1] = beyond;
+        }
+        let mut least = if first == 0 { row[0] } else { beyond };
+        for j in first.max(1)..=last {
+            let above = row[j];
+            let cost = diagonal + usize::from(*ca != b[j - 1]);
+            let value = cost.min(above + 1).min(row[j - 1] + 1).min(beyond);
+            diagonal = above;
+            row[j] = value;
+            least = least.min(value);
+        }
+        if last < b.len() {
+            row[last + 1] = beyond;
+        }
+        if least > limit {
+            return None;
+        }
+    }
+    let distance = row[b.len()];
+    (distance <= limit).then_some(distance)
+}
+
+/// The closest candidate to `name`, if it is close enough to be a typo:
+/// within a third of its length (at least 2 edits).
 pub fn closest_name<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    let length = name.chars().count();
-    let limit = (length / 3).max(2);
-    candidates
-        .into_iter()
-        // Lengths that differ by more than the limit cannot be within it:
-        // skip the quadratic distance for them (long unknown names against
-        // many candidates stay linear).
-        .filter(|candidate| candidate.chars().count().abs_diff(length) <= limit)
-        .map(|candidate| (edit_distance(name, candidate), candidate))
-        .filter(|(distance, _)| *distance <= limit)
-        .min()
-        .map(|(_, candidate)| candidate)
+    let name: Vec<char> = name.chars().collect();
+    let mut limit = (name.len() / 3).max(2);
+    let mut candidate_chars = Vec::new();
+    let mut row = Vec::new();
+    let mut best: Option<(usize, &'a str)> = None;
+    for candidate in candidates {
+        candidate_chars.clear();
+        candidate_chars.extend(candidate.chars());
+        if let Some(distance) = edit_distance_within(&name, &candidate_chars, limit, &mut row)
+            && best.is_none_or(|(d, c)| (distance, candidate) < (d, c))
+        {
+            best = Some((distance, candidate));
+            // Later candidates must do at least as well to matter.
+            limit = distance;
+        }
+    }
+    best.map(|(_, candidate)| candidate)
 }
 
 /// Diagnostics with runs of the same message collapsed: after
@@ -294,5 +335,63 @@ mod tests {
         assert_eq!(closest_name("flor", ["floor", "glass", "water"]), Some("floor"));
         assert_eq!(closest_name("xyzzy", ["floor", "glass"]), None);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance("flaw", "lawn"), 2);
+    }
+
+    /// The textbook full-table distance, to check the banded one against.
+    fn full_table_distance(a: &[char], b: &[char]) -> usize {
+        let mut previous: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.iter().enumerate() {
+            let mut current = vec![i + 1];
+            for (j, cb) in b.iter().enumerate() {
+                current.push(
+                    (previous[j] + usize::from(ca != cb))
+                        .min(previous[j + 1] + 1)
+                        .min(current[j] + 1),
+                );
+            }
+            previous = current;
+        }
+        previous[b.len()]
+    }
+
+    #[test]
+    fn banded_distance_agrees_with_the_full_table_within_its_limit() {
+        let words = [
+            "",
+            "a",
+            "ab",
+            "floor",
+            "flor",
+            "glass",
+            "water",
+            "lawn",
+            "flaw",
+            "kitten",
+            "sitting",
+            "material_01",
+            "materail_10",
+            "missing_material_00019998",
+            "aaaa",
+            "bbbb",
+            "abab",
+            "baba",
+        ];
+        let mut row = Vec::new();
+        for a in words {
+            for b in words {
+                let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+                let exact = full_table_distance(&a, &b);
+                for limit in 0..8 {
+                    let expected = (exact <= limit).then_some(exact);
+                    assert_eq!(
+                        edit_distance_within(&a, &b, limit, &mut row),
+                        expected,
+                        "{a:?} {b:?} {limit}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -14,7 +14,16 @@ pub(super) struct MaterialTable<'d> {
     defined: &'d BTreeMap<String, MaterialDescription>,
     built: Vec<Material>,
     index_by_name: BTreeMap<String, usize>,
+    /// How many more unknown names get a "did you mean" search.
+    suggestions_left: usize,
 }
+
+/// Unknown material names that get a "did you mean" search; the rest are
+/// told to define the name. Past a thousand distinct unknown names the
+/// scene is machine-written, nobody reads the suggestions, and the search
+/// (a bounded edit distance against every defined name) would dominate
+/// the load.
+const SUGGESTED_UNKNOWN_NAMES: usize = 1000;
 
 impl<'d> MaterialTable<'d> {
     pub(super) fn new(defined: &'d BTreeMap<String, MaterialDescription>) -> Self {
@@ -22,6 +31,7 @@ impl<'d> MaterialTable<'d> {
             defined,
             built: Vec::new(),
             index_by_name: BTreeMap::new(),
+            suggestions_left: SUGGESTED_UNKNOWN_NAMES,
         }
     }
 
@@ -114,13 +124,13 @@ impl Validator<'_> {
         } else if name == DEFAULT_MATERIAL_NAME {
             Material::plain(name)
         } else {
-            let candidates = table
-                .defined
-                .keys()
-                .map(String::as_str)
-                .chain(PRESET_NAMES)
-                .collect::<Vec<_>>();
-            let hint = match closest_name(name, candidates.iter().copied()) {
+            let suggestion = if table.suggestions_left > 0 {
+                table.suggestions_left -= 1;
+                closest_name(name, table.defined.keys().map(String::as_str).chain(PRESET_NAMES))
+            } else {
+                None
+            };
+            let hint = match suggestion {
                 Some(suggestion) => format!("; did you mean \"{suggestion}\"?"),
                 None => format!(
                     "; define it under `materials` or use one of {}",
