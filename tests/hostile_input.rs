@@ -449,3 +449,54 @@ fn validation_time_grows_linearly_with_the_object_count() {
         );
     }
 }
+
+/// Starts a render whose output write blocks on a FIFO placed where the
+/// temporary file will be, sends `signal` once rtx is inside the write,
+/// and checks that rtx removes the temporary file, leaves the old output
+/// alone and exits 130.
+fn interrupt_during_the_write(signal: &str) {
+    let dir = scratch_dir(&format!("interrupted_write_{signal}"));
+    let out = dir.join("out.png");
+    std::fs::write(&out, b"the previous output").expect("write");
+    let mut child = rtx()
+        .arg("render")
+        .arg(common::scenes_dir().join("texture_galaxy.ron"))
+        .arg("-o")
+        .arg(&out)
+        .args(["--width", "640", "--height", "480", "--spp", "1", "--quiet"])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("run rtx");
+    // The first write of the process is numbered 0: put a FIFO there
+    // while rtx is still loading and rendering.
+    let temporary = dir.join(format!(".out.png.rtx-tmp-{}-0", child.id()));
+    let made = Command::new("mkfifo").arg(&temporary).status().expect("mkfifo");
+    assert!(made.success(), "the FIFO is made before rtx reaches its write");
+    // Opening the FIFO for reading lets rtx's open return; reading its
+    // first bytes proves that rtx is inside the write, which then blocks
+    // once the pipe is full (the PNG is far larger than a pipe).
+    let mut fifo = std::fs::File::open(&temporary).expect("open FIFO");
+    let mut first = [0u8; 8];
+    std::io::Read::read_exact(&mut fifo, &mut first).expect("read the start of the PNG");
+    assert_eq!(&first[1..4], b"PNG");
+    let sent = Command::new("kill")
+        .args([format!("-{signal}"), child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(sent.success());
+    let status = child.wait().expect("wait");
+    drop(fifo);
+    assert_eq!(status.code(), Some(130), "an interrupted render exits 130");
+    assert!(!temporary.exists(), "the temporary file is removed on {signal}");
+    assert_eq!(std::fs::read(&out).expect("read"), b"the previous output");
+}
+
+#[test]
+fn an_interrupt_during_the_write_removes_the_temporary_file() {
+    interrupt_during_the_write("INT");
+}
+
+#[test]
+fn a_termination_during_the_write_removes_the_temporary_file() {
+    interrupt_during_the_write("TERM");
+}
