@@ -17,6 +17,7 @@
 //! - [`output`], [`provenance`]: atomic image files that say where they
 //!   came from.
 //! - [`scene`]: scene files to a validated world.
+//! - [`farm`]: tile plans and merges for render farms (Slurm arrays).
 //! - [`analysis`]: metrics, `rtx diff`, `rtx converge`; built on top of
 //!   rendering, never called by it.
 //!
@@ -28,6 +29,7 @@ pub mod accel;
 pub mod analysis;
 pub mod camera;
 pub mod color;
+pub mod farm;
 pub mod film;
 pub mod geometry;
 pub mod integrator;

@@ -14,6 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rtx::accel::AcceleratorChoice;
 use rtx::analysis::convergence::{ConvergenceOptions, run_convergence};
 use rtx::analysis::diff::{DiffReport, DiffTolerance, diff_images, read_image};
+use rtx::farm::{FarmError, TileIndex, TileSplit, merge_tiles, plan_tiles, read_tile};
 use rtx::output::{OutputError, OutputFormat, write_image_atomically};
 use rtx::provenance::Provenance;
 use rtx::render::{PixelRect, RenderError, RenderOptions, render};
@@ -101,6 +102,10 @@ enum Command {
     Converge(ConvergeArgs),
     /// Compare two images (exit 0 within tolerance, 1 beyond it, 2 on error).
     Diff(DiffArgs),
+    /// List the tiles of a farm render and the job-array range.
+    Plan(PlanArgs),
+    /// Merge farm tiles into the full image, byte-identical to one render.
+    Merge(MergeArgs),
     /// Validate a scene without rendering it (exit 0 if valid, 2 if not).
     Check {
         /// Scene file (.ron).
@@ -120,15 +125,36 @@ struct RenderArgs {
     /// sRGB), bmp, exr (linear 32-bit float).
     #[arg(long, value_parser = parse_output_format)]
     format: Option<OutputFormat>,
+    /// Worker threads (default: all cores with Multithread on, else 1).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    threads: Option<u32>,
+    #[command(flatten)]
+    overrides: OverrideArgs,
+    /// Render only X,Y,WIDTH,HEIGHT of the image (same pixels as the full render).
+    #[arg(long, value_name = "X,Y,W,H", value_parser = parse_crop, conflicts_with = "tile")]
+    crop: Option<PixelRect>,
+    /// Render tile K of N (counted from 0) of a farm render: the band of
+    /// rows that `rtx plan` lists for K. Merge the tiles with `rtx merge`.
+    #[arg(long, value_name = "K/N", value_parser = parse_tile)]
+    tile: Option<TileIndex>,
+    /// How --tile shares out the rows: cost (bands of equal estimated
+    /// rays, the default) or rows (bands of equal height).
+    #[arg(long, value_parser = parse_split, default_value = "cost")]
+    split: TileSplit,
+    /// Print nothing but errors and warnings.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+/// The scene settings a render, a plan and a watch can override.
+#[derive(clap::Args, Clone, Default)]
+struct OverrideArgs {
     /// Override the image width in pixels.
     #[arg(long)]
     width: Option<u32>,
     /// Override the image height in pixels.
     #[arg(long)]
     height: Option<u32>,
-    /// Worker threads (default: all cores with Multithread on, else 1).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
-    threads: Option<u32>,
     /// Override render.reflection_depth.
     #[arg(long)]
     reflection_depth: Option<u32>,
@@ -151,14 +177,58 @@ struct RenderArgs {
     /// Override render.seed.
     #[arg(long)]
     seed: Option<u64>,
-    /// Render only X,Y,WIDTH,HEIGHT of the image (same pixels as the full render).
-    #[arg(long, value_name = "X,Y,W,H", value_parser = parse_crop)]
-    crop: Option<PixelRect>,
     /// Ray-query accelerator: auto (a BVH above a handful of primitives),
     /// bvh or linear. The image is the same with each.
     #[arg(long, value_parser = parse_accelerator, default_value = "auto")]
     accel: AcceleratorChoice,
-    /// Print nothing but errors and warnings.
+}
+
+impl OverrideArgs {
+    fn scene_overrides(&self) -> SceneOverrides {
+        SceneOverrides {
+            width: self.width,
+            height: self.height,
+            reflection_depth: self.reflection_depth,
+            enable: self.enable.clone(),
+            disable: self.disable.clone(),
+            samples_per_pixel: self.spp,
+            sampler: self.sampler,
+            early_exit: self.no_early_exit.then_some(false),
+            seed: self.seed,
+            accelerator: self.accel,
+        }
+    }
+}
+
+#[derive(clap::Args)]
+struct PlanArgs {
+    /// Scene file (.ron).
+    scene: PathBuf,
+    /// Number of tiles (at most the image height).
+    #[arg(long, value_name = "N")]
+    tiles: u32,
+    /// How the rows are shared out: cost (the default) or rows.
+    #[arg(long, value_parser = parse_split, default_value = "cost")]
+    split: TileSplit,
+    /// Print only the job-array range (`0-7`), for `sbatch --array=$(...)`.
+    #[arg(long)]
+    array: bool,
+    /// Worker threads for the cost probe (the plan is the same for any).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    threads: Option<u32>,
+    #[command(flatten)]
+    overrides: OverrideArgs,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// Tile images written by `rtx render --tile K/N` (or --crop).
+    #[arg(required = true)]
+    tiles: Vec<PathBuf>,
+    /// The merged image (.png).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
 }
@@ -255,6 +325,25 @@ fn parse_accelerator(name: &str) -> Result<AcceleratorChoice, String> {
     }
 }
 
+fn parse_tile(text: &str) -> Result<TileIndex, String> {
+    match TileIndex::parse(text) {
+        Some(tile) if tile.index < tile.count => Ok(tile),
+        Some(tile) => Err(format!(
+            "tile {} of {}: K counts from 0, so K must be below N",
+            tile.index, tile.count
+        )),
+        None => Err(format!("expected K/N (tile K of N, from 0), got {text:?}")),
+    }
+}
+
+fn parse_split(name: &str) -> Result<TileSplit, String> {
+    match name.to_ascii_lowercase().as_str() {
+        "cost" => Ok(TileSplit::Cost),
+        "rows" => Ok(TileSplit::Rows),
+        _ => Err(format!("unknown split {name:?}; splits are cost, rows")),
+    }
+}
+
 fn parse_crop(text: &str) -> Result<PixelRect, String> {
     let parts: Vec<Result<u32, _>> = text.split(',').map(|p| p.trim().parse::<u32>()).collect();
     match parts.as_slice() {
@@ -315,6 +404,8 @@ fn main() -> ExitCode {
         Command::Render(args) => run_render(args),
         Command::Converge(args) => run_converge(args),
         Command::Check { scene } => run_check(&scene),
+        Command::Plan(args) => run_plan(args),
+        Command::Merge(args) => run_merge(args),
         Command::Diff(args) => return run_diff(args),
     };
     match result {
@@ -368,6 +459,13 @@ fn exit_status(error: &anyhow::Error) -> u8 {
         }
         if let Some(RenderError::CropOutsideImage { .. }) = cause.downcast_ref::<RenderError>() {
             return 2;
+        }
+        if let Some(error) = cause.downcast_ref::<FarmError>() {
+            return if matches!(error, FarmError::Render(_)) {
+                1
+            } else {
+                2
+            };
         }
     }
     1
@@ -448,18 +546,7 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     if args.format.is_none() {
         OutputFormat::from_path(&args.output)?;
     }
-    let overrides = SceneOverrides {
-        width: args.width,
-        height: args.height,
-        reflection_depth: args.reflection_depth,
-        enable: args.enable,
-        disable: args.disable,
-        samples_per_pixel: args.spp,
-        sampler: args.sampler,
-        early_exit: args.no_early_exit.then_some(false),
-        seed: args.seed,
-        accelerator: args.accel,
-    };
+    let overrides = args.overrides.scene_overrides();
     let loaded = load_scene_file(&args.scene, &overrides)?;
     print_warnings(&loaded);
     let (world, settings) = (&loaded.world, &loaded.settings);
@@ -481,26 +568,111 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     } else {
         ProgressBar::hidden()
     };
-    let options = RenderOptions {
-        threads: args.threads.map(|t| t as usize),
-        crop: args.crop,
+    let threads = args.threads.map(|t| t as usize);
+    let crop = match args.tile {
+        Some(tile) => {
+            let plan = plan_tiles(world, settings, tile.count, args.split, threads)?;
+            Some(plan.tiles[tile.index as usize].rect)
+        }
+        None => args.crop,
     };
+    let options = RenderOptions { threads, crop };
     let (framebuffer, stats) =
         render(world, settings, &options, &|| progress.inc(1)).context("render failed")?;
     progress.finish_and_clear();
 
-    let provenance = Provenance::new(
-        loaded.source_hash,
-        settings.seed,
-        settings.sampling.samples_per_pixel,
-        framebuffer.width,
-        framebuffer.height,
-        &command_line(),
-    )
-    .with_assets_hash(loaded.assets_hash);
+    let full_image = PixelRect {
+        x: 0,
+        y: 0,
+        width: settings.camera.width,
+        height: settings.camera.height,
+    };
+    let provenance = Provenance::new(loaded.source_hash, settings)
+        .with_assets_hash(loaded.assets_hash)
+        .with_region(crop.unwrap_or(full_image), args.tile.map(|t| (t.index, t.count)));
     rtx::output::write_film_atomically(&args.output, args.format, &framebuffer, Some(&provenance))?;
     if !args.quiet {
         say!("{}: {stats}", args.output.display());
+    }
+    Ok(())
+}
+
+fn run_plan(args: PlanArgs) -> anyhow::Result<()> {
+    let loaded = load_scene_file(&args.scene, &args.overrides.scene_overrides())?;
+    print_warnings(&loaded);
+    let (world, settings) = (&loaded.world, &loaded.settings);
+    let plan = plan_tiles(
+        world,
+        settings,
+        args.tiles,
+        args.split,
+        args.threads.map(|t| t as usize),
+    )?;
+    let last = plan.tiles.len() - 1;
+    if args.array {
+        say!("0-{last}");
+        return Ok(());
+    }
+    let how = match args.split {
+        TileSplit::Cost => format!(
+            "bands of equal estimated rays, from a 1-spp probe of {} pixels",
+            plan.probe_pixels
+        ),
+        TileSplit::Rows => "bands of equal height".to_string(),
+    };
+    say!(
+        "# {}: {}x{}, {} tiles ({how})",
+        args.scene.display(),
+        settings.camera.width,
+        settings.camera.height,
+        plan.tiles.len()
+    );
+    for (index, tile) in plan.tiles.iter().enumerate() {
+        let r = tile.rect;
+        say!(
+            "tile {index}/{}: --crop {},{},{},{}  rows {}..{}  estimated share {:.1}%",
+            plan.tiles.len(),
+            r.x,
+            r.y,
+            r.width,
+            r.height,
+            r.y,
+            r.y + r.height,
+            100.0 * tile.estimated_share
+        );
+    }
+    say!("#SBATCH --array=0-{last}");
+    Ok(())
+}
+
+fn run_merge(args: MergeArgs) -> anyhow::Result<()> {
+    if OutputFormat::from_path(&args.output)? != OutputFormat::Png {
+        anyhow::bail!(FarmError::MergeFormat {
+            path: args.output.clone(),
+        });
+    }
+    let tiles = args
+        .tiles
+        .iter()
+        .map(|path| read_tile(path))
+        .collect::<Result<Vec<_>, _>>()?;
+    let merged = merge_tiles(&tiles)?;
+    rtx::output::write_png_samples_atomically(
+        &args.output,
+        merged.width,
+        merged.height,
+        merged.sixteen_bit,
+        &merged.samples,
+        Some(&merged.provenance),
+    )?;
+    if !args.quiet {
+        say!(
+            "{}: {} tiles merged, {}x{}",
+            args.output.display(),
+            tiles.len(),
+            merged.width,
+            merged.height
+        );
     }
     Ok(())
 }
@@ -563,18 +735,4 @@ fn run_converge(args: ConvergeArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-/// The command line as typed, arguments with spaces quoted.
-fn command_line() -> String {
-    std::env::args()
-        .map(|arg| {
-            if arg.contains(' ') {
-                format!("{arg:?}")
-            } else {
-                arg
-            }
-        })
-        .collect::<Vec<_>>()
-        .join(" ")
 }

@@ -123,6 +123,30 @@ pub fn write_film_atomically(
     }
 }
 
+/// Writes RGB PNG samples as they are stored (8-bit, or 16-bit
+/// big-endian) with `provenance`: for merged farm tiles, through the same
+/// encoder as a render's PNG, so the same pixels give the same bytes.
+pub fn write_png_samples_atomically(
+    path: &Path,
+    width: u32,
+    height: u32,
+    sixteen_bit: bool,
+    samples: &[u8],
+    provenance: Option<&Provenance>,
+) -> Result<(), OutputError> {
+    let depth = if sixteen_bit {
+        png::BitDepth::Sixteen
+    } else {
+        png::BitDepth::Eight
+    };
+    let bytes =
+        encode_png(width, height, depth, samples, provenance).map_err(|message| OutputError::Encode {
+            path: path.to_path_buf(),
+            message,
+        })?;
+    write_bytes_atomically(path, &bytes)
+}
+
 /// A PNG of RGB `data` (8-bit samples, or 16-bit big-endian ones) with
 /// the provenance text chunks.
 fn encode_png(
@@ -325,7 +349,11 @@ mod tests {
     fn png_carries_provenance_and_bmp_is_plain() {
         let dir = std::env::temp_dir().join(format!("rtx-output-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("dir");
-        let provenance = Provenance::new(7, 3, 4, 2, 1, "rtx render s.ron -o a.png");
+        let provenance = Provenance {
+            scene_hash: "0000000000000007".to_string(),
+            seed: "3".to_string(),
+            ..Provenance::default()
+        };
         let rgb = [255, 0, 0, 0, 0, 255];
         let png = dir.join("a.png");
         write_image_atomically(&png, 2, 1, &rgb, Some(&provenance)).expect("png");

@@ -313,7 +313,7 @@ fn diff_reports_metrics_writes_a_heat_map_and_exits_by_tolerance() {
         "of pixels differ",
         "beyond tolerance",
         "provenance differs",
-        "rtx-command",
+        "rtx-settings-hash",
     ] {
         assert!(report.contains(needle), "missing {needle}: {report}");
     }

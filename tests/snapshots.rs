@@ -90,16 +90,8 @@ fn render_image(loaded: &LoadedScene) -> RgbImage {
     RgbImage::from_raw(framebuffer.width, framebuffer.height, framebuffer.to_srgb8()).expect("size")
 }
 
-fn provenance(loaded: &LoadedScene, snapshot: &Snapshot) -> Provenance {
-    Provenance::new(
-        loaded.source_hash,
-        loaded.settings.seed,
-        loaded.settings.sampling.samples_per_pixel,
-        SNAPSHOT_WIDTH,
-        SNAPSHOT_HEIGHT,
-        &format!("snapshot test {}", snapshot.scene),
-    )
-    .with_assets_hash(loaded.assets_hash)
+fn provenance(loaded: &LoadedScene) -> Provenance {
+    Provenance::new(loaded.source_hash, &loaded.settings).with_assets_hash(loaded.assets_hash)
 }
 
 fn write_png(path: &Path, image: &RgbImage, provenance: Option<&Provenance>) {
@@ -117,7 +109,7 @@ fn check(snapshot: &Snapshot, update: bool) -> Option<String> {
     let reference_path = manifest_dir()
         .join("tests/snapshots")
         .join(format!("{}.png", snapshot.scene));
-    let current = provenance(&loaded, snapshot);
+    let current = provenance(&loaded);
     if update {
         write_png(&reference_path, &actual, Some(&current));
         return None;
