@@ -102,6 +102,8 @@ enum Command {
     Converge(ConvergeArgs),
     /// Compare two images (exit 0 within tolerance, 1 beyond it, 2 on error).
     Diff(DiffArgs),
+    /// The ray tree of one pixel, and its colour as a sum of terms.
+    Explain(ExplainArgs),
     /// List the tiles of a farm render and the job-array range.
     Plan(PlanArgs),
     /// Merge farm tiles into the full image, byte-identical to one render.
@@ -197,6 +199,30 @@ impl OverrideArgs {
             seed: self.seed,
             accelerator: self.accel,
         }
+    }
+}
+
+#[derive(clap::Args)]
+struct ExplainArgs {
+    /// Scene file (.ron).
+    scene: PathBuf,
+    /// The pixel, X,Y from the top-left corner of the full image.
+    #[arg(long, value_name = "X,Y", value_parser = parse_pixel)]
+    pixel: (u32, u32),
+    /// Print JSON (one object) instead of text.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    overrides: OverrideArgs,
+}
+
+fn parse_pixel(text: &str) -> Result<(u32, u32), String> {
+    match text
+        .split_once(',')
+        .map(|(x, y)| (x.trim().parse::<u32>(), y.trim().parse::<u32>()))
+    {
+        Some((Ok(x), Ok(y))) => Ok((x, y)),
+        _ => Err(format!("expected X,Y as two whole numbers, got {text:?}")),
     }
 }
 
@@ -405,6 +431,7 @@ fn main() -> ExitCode {
         Command::Converge(args) => run_converge(args),
         Command::Check { scene } => run_check(&scene),
         Command::Plan(args) => run_plan(args),
+        Command::Explain(args) => run_explain(args),
         Command::Merge(args) => run_merge(args),
         Command::Diff(args) => return run_diff(args),
     };
@@ -593,6 +620,33 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     rtx::output::write_film_atomically(&args.output, args.format, &framebuffer, Some(&provenance))?;
     if !args.quiet {
         say!("{}: {stats}", args.output.display());
+    }
+    Ok(())
+}
+
+fn run_explain(args: ExplainArgs) -> anyhow::Result<()> {
+    let loaded = load_scene_file(&args.scene, &args.overrides.scene_overrides())?;
+    print_warnings(&loaded);
+    let (world, settings) = (&loaded.world, &loaded.settings);
+    let (x, y) = args.pixel;
+    if x >= settings.camera.width || y >= settings.camera.height {
+        anyhow::bail!(RenderError::CropOutsideImage {
+            crop: PixelRect {
+                x,
+                y,
+                width: 1,
+                height: 1
+            },
+            image_width: settings.camera.width,
+            image_height: settings.camera.height,
+        });
+    }
+    let explanation = rtx::analysis::explain::explain_pixel(world, settings, x, y);
+    if args.json {
+        say!("{}", serde_json::to_string_pretty(&explanation)?);
+    } else {
+        let text = explanation.to_text();
+        say!("{}", text.trim_end());
     }
     Ok(())
 }

@@ -9,5 +9,6 @@
 
 pub mod convergence;
 pub mod diff;
+pub mod explain;
 pub mod metrics;
 pub mod plot;

@@ -12,7 +12,10 @@ pub mod media;
 pub mod visibility;
 pub mod whitted;
 
-pub use whitted::{MIN_RAY_WEIGHT, TraceScratch, trace_camera_ray};
+pub use whitted::{
+    LightOutcome, MIN_RAY_WEIGHT, NoObserver, RayKind, TraceObserver, TraceScratch, trace_camera_ray,
+    trace_camera_ray_observed,
+};
 
 /// Rays cast, by kind, and non-finite values caught.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

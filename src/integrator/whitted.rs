@@ -40,12 +40,68 @@ use crate::world::World;
 /// step at full brightness.
 pub const MIN_RAY_WEIGHT: f64 = 1.0 / (255.0 * 16.0);
 
+/// Why a ray was cast.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum RayKind {
+pub enum RayKind {
     Camera,
     Reflection,
     Refraction,
 }
+
+/// What became of one light at one shading point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightOutcome {
+    /// The light is below this side's horizon: no shadow ray.
+    BelowHorizon,
+    /// The point is at the light itself.
+    AtTheLight,
+    /// Outside a spot light's cone.
+    OutsideCone,
+    /// Shadows are off: the light counts as seen.
+    NotShadowTested,
+    /// `fraction` of the light is seen, from `rays_cast` shadow rays.
+    Tested { fraction: f64, rays_cast: u32 },
+}
+
+/// What `rtx explain` learns from the tracer: each event in the order the
+/// work list meets it. Every method does nothing by default, and the
+/// renderer traces with [`NoObserver`], whose calls compile away, so the
+/// hook costs a render nothing.
+pub trait TraceObserver {
+    /// Pixel sample `sample` starts, through film position `film`.
+    fn sample_started(&mut self, _sample: u32, _film: (f64, f64)) {}
+    /// The sample's colour, as it enters the pixel's mean (a non-finite
+    /// colour already replaced by black).
+    fn sample_finished(&mut self, _color: Color) {}
+    /// A ray is taken from the work list. Rays come out in the reverse of
+    /// the order [`TraceObserver::ray_queued`] put them in (the list is a
+    /// stack), so an observer can keep a mirror stack to find parents.
+    fn ray_started(&mut self, _kind: RayKind, _depth: u32, _ray: &Ray, _weight: Color) {}
+    /// The ray left the scene: `term` (weight x background) is added.
+    fn ray_missed(&mut self, _term: Color) {}
+    /// The ray hit `hit` with material `material`; `weight` includes the
+    /// attenuation along the segment.
+    fn ray_hit(&mut self, _hit: &SurfaceHit, _material: usize, _weight: Color) {}
+    /// The ray went on, unshaded, past a false interface (leaving a medium
+    /// it is not innermost in).
+    fn passed_false_interface(&mut self) {}
+    /// The ambient term of this hit, before [`TraceObserver::shaded`]'s factor.
+    fn ambient_term(&mut self, _term: Color) {}
+    /// One light's term of this hit, before the factor.
+    fn light_term(&mut self, _light: usize, _outcome: LightOutcome, _term: Color) {}
+    /// The hit's local terms are scaled by `factor` (weight x base
+    /// colour) and `factor * local` is added.
+    fn shaded(&mut self, _factor: Color, _local: Color) {}
+    /// A secondary ray: `share` is its Fresnel or reflectivity weight,
+    /// `weight` its weight in the pixel; it is traced when `queued`, and
+    /// dropped below [`MIN_RAY_WEIGHT`] otherwise.
+    fn ray_queued(&mut self, _kind: RayKind, _share: Color, _weight: Color, _queued: bool) {}
+}
+
+/// The observer of an ordinary render: it notes nothing.
+pub struct NoObserver;
+
+impl TraceObserver for NoObserver {}
 
 #[derive(Clone, Copy, Debug)]
 struct PendingRay {
@@ -93,6 +149,30 @@ pub fn trace_camera_ray(
     scratch: &mut TraceScratch,
     counts: &mut RayCounts,
 ) -> Color {
+    trace_camera_ray_observed(
+        world,
+        settings,
+        ray,
+        differential,
+        key,
+        scratch,
+        counts,
+        &mut NoObserver,
+    )
+}
+
+/// [`trace_camera_ray`], telling `observer` every step.
+#[allow(clippy::too_many_arguments)]
+pub fn trace_camera_ray_observed<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    ray: Ray,
+    differential: Option<RayDifferential>,
+    key: &SampleKey,
+    scratch: &mut TraceScratch,
+    counts: &mut RayCounts,
+    observer: &mut O,
+) -> Color {
     let mut next_dimension = FIRST_SHADING_DIMENSION;
     scratch.shadow_variance = Color::ZERO;
     scratch.shadow_hints.resize(world.lights.len(), None);
@@ -115,7 +195,9 @@ pub fn trace_camera_ray(
             RayKind::Reflection => counts.reflection += 1,
             RayKind::Refraction => counts.refraction += 1,
         }
+        observer.ray_started(current.kind, current.depth, &current.ray, current.weight);
         let Some(hit) = world.intersect(&current.ray) else {
+            observer.ray_missed(current.weight * world.background);
             total += current.weight * world.background;
             continue;
         };
@@ -125,11 +207,14 @@ pub fn trace_camera_ray(
             current.weight * (-current.extinction * hit.distance).exp()
         };
         let material = world.material_of(&hit);
+        observer.ray_hit(&hit, world.material_index(&hit), weight);
         let offsets = current
             .differential
             .as_ref()
             .and_then(|d| differentials::offset_hits(world, &hit, d));
         if let Some(continued) = past_false_interface(world, &hit, &current, weight, offsets.as_ref()) {
+            observer.passed_false_interface();
+            observer.ray_queued(continued.kind, Color::ONE, continued.weight, true);
             pending.push(continued);
             continue;
         }
@@ -147,11 +232,13 @@ pub fn trace_camera_ray(
             material,
             &mut sampler,
             counts,
+            observer,
         );
         let footprint = offsets
             .as_ref()
             .map(|offsets| differentials::uv_footprint(world, &hit, offsets));
         let factor = weight * world.base_color(&hit, material, footprint.as_ref());
+        observer.shaded(factor, local);
         total += factor * local;
         scratch.shadow_variance += factor * factor * sampler.variance;
         if current.depth < settings.reflection_depth {
@@ -164,6 +251,7 @@ pub fn trace_camera_ray(
                 material,
                 offsets.as_ref(),
                 pending,
+                observer,
             );
         }
     }
@@ -204,7 +292,8 @@ fn facing_normal(normal: DVec3, incoming: DVec3) -> DVec3 {
 /// `FullPhong`) specular terms, both weighted by the cosine at the light. With `Shadow` on, one shadow ray per light
 /// decides whether the light is seen; any object blocks it, the hit object
 /// included, as in the report.
-fn shade_direct(
+#[allow(clippy::too_many_arguments)]
+fn shade_direct<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
     hit: &SurfaceHit,
@@ -212,6 +301,7 @@ fn shade_direct(
     material: &Material,
     sampler: &mut ShadowSampler,
     counts: &mut RayCounts,
+    observer: &mut O,
 ) -> Color {
     let point = &hit.point;
     // Sides are decided on the geometric normal; shading uses the shading
@@ -220,21 +310,25 @@ fn shade_direct(
     let normal = shading_normal_on_side(point, side);
     let to_viewer = -ray.direction;
     let mut color = material.ambient * world.ambient;
+    observer.ambient_term(color);
     for (light_index, light) in world.lights.iter().enumerate() {
         let to_light = light.position - point.position;
         // One decision for "is the light above this side of the surface",
         // shared with the shadow ray's origin offset.
         if point.side_towards(to_light) != side {
+            observer.light_term(light_index, LightOutcome::BelowHorizon, Color::ZERO);
             continue;
         }
         let distance = to_light.length();
         if distance == 0.0 {
+            observer.light_term(light_index, LightOutcome::AtTheLight, Color::ZERO);
             continue;
         }
         let light_direction = to_light / distance;
         let cos_light = normal.dot(light_direction).max(0.0);
         let emission = light.emission_factor(-light_direction);
         if emission == 0.0 {
+            observer.light_term(light_index, LightOutcome::OutsideCone, Color::ZERO);
             continue;
         }
         let visibility = if settings.mode.shadow {
@@ -250,6 +344,11 @@ fn shade_direct(
                 counts,
             );
             if visibility.fraction == 0.0 {
+                let outcome = LightOutcome::Tested {
+                    fraction: 0.0,
+                    rays_cast: visibility.rays_cast,
+                };
+                observer.light_term(light_index, outcome, Color::ZERO);
                 continue;
             }
             visibility
@@ -271,6 +370,15 @@ fn shade_direct(
             }
         }
         let contribution = light.radiance * emission * response;
+        let outcome = if settings.mode.shadow {
+            LightOutcome::Tested {
+                fraction: visibility.fraction,
+                rays_cast: visibility.rays_cast,
+            }
+        } else {
+            LightOutcome::NotShadowTested
+        };
+        observer.light_term(light_index, outcome, contribution * visibility.fraction);
         color += contribution * visibility.fraction;
         sampler.variance += contribution * contribution * visibility.variance();
     }
@@ -397,7 +505,7 @@ enum Bend {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn spawn_secondary_rays(
+fn spawn_secondary_rays<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
     hit: &SurfaceHit,
@@ -406,18 +514,21 @@ fn spawn_secondary_rays(
     material: &Material,
     offsets: Option<&OffsetHits>,
     pending: &mut Vec<PendingRay>,
+    observer: &mut O,
 ) {
     let direction = parent.ray.direction;
     let facing_at_hit = facing_normal(hit.point.normal, direction);
-    let push = |pending: &mut Vec<PendingRay>,
-                new_direction: DVec3,
-                share: Color,
-                kind,
-                media: MediumStack,
-                falloff: f64,
-                bend: Bend| {
+    let mut push = |pending: &mut Vec<PendingRay>,
+                    new_direction: DVec3,
+                    share: Color,
+                    kind,
+                    media: MediumStack,
+                    falloff: f64,
+                    bend: Bend| {
         let weight = weight * share;
-        if weight.max_element() >= MIN_RAY_WEIGHT {
+        let queued = weight.max_element() >= MIN_RAY_WEIGHT;
+        observer.ray_queued(kind, share, weight, queued);
+        if queued {
             pending.push(PendingRay {
                 ray: hit.point.spawn_ray(new_direction),
                 weight,

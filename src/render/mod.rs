@@ -20,7 +20,7 @@ pub use stats::{MeshMemory, NoiseEstimate, RenderStats, TextureMemory};
 
 use crate::color::Color;
 use crate::film::Framebuffer;
-use crate::integrator::{RayCounts, TraceScratch, trace_camera_ray};
+use crate::integrator::{NoObserver, RayCounts, TraceObserver, TraceScratch, trace_camera_ray_observed};
 use crate::sampling::{SampleKey, pixel_sample};
 use crate::world::World;
 
@@ -205,6 +205,21 @@ pub fn render_pixel(
     scratch: &mut TraceScratch,
     stats: &mut RowStats,
 ) -> Color {
+    render_pixel_observed(world, settings, x, y, scratch, stats, &mut NoObserver)
+}
+
+/// [`render_pixel`], telling `observer` every sample and every step of
+/// its tracing: the same code, so `rtx explain` sees exactly the pixel a
+/// render computes.
+pub fn render_pixel_observed<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+    observer: &mut O,
+) -> Color {
     let count = settings.sampling.samples_per_pixel.max(1);
     // Each of n samples covers about 1/sqrt(n) of the pixel's width (pbrt's
     // scaling, with the same floor of 1/8).
@@ -220,6 +235,7 @@ pub fn render_pixel(
         };
         let offset = pixel_sample(settings.sampling.sampler, &key, count);
         let (film_x, film_y) = (f64::from(x) + offset.x, f64::from(y) + offset.y);
+        observer.sample_started(sample, (film_x, film_y));
         let (ray, differential) = if world.needs_footprints {
             let (ray, differential) =
                 settings
@@ -229,7 +245,7 @@ pub fn render_pixel(
         } else {
             (settings.camera.primary_ray(film_x, film_y), None)
         };
-        let mut color = trace_camera_ray(
+        let mut color = trace_camera_ray_observed(
             world,
             settings,
             ray,
@@ -237,11 +253,13 @@ pub fn render_pixel(
             &key,
             scratch,
             &mut stats.counts,
+            observer,
         );
         if !color.is_finite() {
             stats.counts.non_finite_samples += 1;
             color = Color::ZERO;
         }
+        observer.sample_finished(color);
         // Welford's running mean and sum of squared deviations.
         let n = f64::from(sample + 1);
         let delta = color - mean;
