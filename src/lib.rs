@@ -17,6 +17,7 @@
 //! - [`output`], [`provenance`]: atomic image files that say where they
 //!   came from.
 //! - [`scene`]: scene files to a validated world.
+//! - [`watch`]: `rtx watch` (re-render on save) and its preview page.
 //! - [`farm`]: tile plans and merges for render farms (Slurm arrays).
 //! - [`analysis`]: metrics, `rtx diff`, `rtx converge`; built on top of
 //!   rendering, never called by it.
@@ -39,4 +40,5 @@ pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod shading;
+pub mod watch;
 pub mod world;

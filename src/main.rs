@@ -22,6 +22,7 @@ use rtx::sampling::SamplerKind;
 use rtx::scene::description::ModeFlag;
 use rtx::scene::diagnostics::{MessageFormat, collapse_repeats, sorted_by_position};
 use rtx::scene::{Diagnostic, LoadedScene, SceneError, SceneOverrides, Severity, load_scene_file};
+use rtx::watch::WatchEvent;
 
 /// `eprintln!` that does not panic when stderr is closed.
 macro_rules! tell {
@@ -102,6 +103,9 @@ enum Command {
     Converge(ConvergeArgs),
     /// Compare two images (exit 0 within tolerance, 1 beyond it, 2 on error).
     Diff(DiffArgs),
+    /// Re-render whenever the scene or a file it uses changes, with an
+    /// optional live preview page.
+    Watch(WatchArgs),
     /// The ray tree of one pixel, and its colour as a sum of terms.
     Explain(ExplainArgs),
     /// List the tiles of a farm render and the job-array range.
@@ -200,6 +204,35 @@ impl OverrideArgs {
             accelerator: self.accel,
         }
     }
+}
+
+#[derive(clap::Args)]
+struct WatchArgs {
+    /// Scene file (.ron).
+    scene: PathBuf,
+    /// Output image, rewritten after every pass (.png, .bmp or .exr).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Serve a live preview page at ADDRESS (default 127.0.0.1:8080; a
+    /// bare port means 127.0.0.1:PORT; port 0 picks a free one).
+    #[arg(long, value_name = "ADDRESS", num_args = 0..=1, default_missing_value = "127.0.0.1:8080", value_parser = parse_serve_address)]
+    serve: Option<std::net::SocketAddr>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    threads: Option<u32>,
+    /// Quiet time after a change before reloading, in milliseconds.
+    #[arg(long, default_value_t = 150, value_parser = clap::value_parser!(u64).range(1..=60_000))]
+    debounce_ms: u64,
+    #[command(flatten)]
+    overrides: OverrideArgs,
+}
+
+fn parse_serve_address(text: &str) -> Result<std::net::SocketAddr, String> {
+    if let Ok(port) = text.parse::<u16>() {
+        return Ok(std::net::SocketAddr::from(([127, 0, 0, 1], port)));
+    }
+    text.parse()
+        .map_err(|_| format!("expected ADDRESS:PORT (such as 127.0.0.1:8080) or a port, got {text:?}"))
 }
 
 #[derive(clap::Args)]
@@ -432,6 +465,7 @@ fn main() -> ExitCode {
         Command::Check { scene } => run_check(&scene),
         Command::Plan(args) => run_plan(args),
         Command::Explain(args) => run_explain(args),
+        Command::Watch(args) => run_watch(args),
         Command::Merge(args) => run_merge(args),
         Command::Diff(args) => return run_diff(args),
     };
@@ -621,6 +655,40 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
     if !args.quiet {
         say!("{}: {stats}", args.output.display());
     }
+    Ok(())
+}
+
+fn run_watch(args: WatchArgs) -> anyhow::Result<()> {
+    OutputFormat::from_path(&args.output)?;
+    if let Some(address) = args.serve
+        && !address.ip().is_loopback()
+    {
+        tell!("rtx: warning: the preview page is served on {address}, which other machines can reach");
+    }
+    let options = rtx::watch::WatchOptions {
+        scene: args.scene.clone(),
+        output: args.output.clone(),
+        overrides: args.overrides.scene_overrides(),
+        threads: args.threads.map(|t| t as usize),
+        serve: args.serve,
+        debounce: std::time::Duration::from_millis(args.debounce_ms),
+    };
+    let output = args.output.display().to_string();
+    rtx::watch::watch(&options, &mut |event| match event {
+        WatchEvent::Serving(address) => say!("preview: http://{address}/"),
+        WatchEvent::Loaded { warnings } => print_diagnostics(warnings),
+        WatchEvent::Invalid(error) => {
+            match error {
+                SceneError::Invalid { diagnostics } => print_diagnostics(diagnostics),
+                other => tell!("rtx: {other}"),
+            }
+            tell!("rtx: the scene does not load; keeping the last good image until the next save");
+        }
+        WatchEvent::PassDone { pass, stats } => say!("{output}: {stats} ({pass})"),
+        WatchEvent::Cancelled => say!("a newer save: the render in progress is cancelled"),
+        WatchEvent::WriteFailed(error) => tell!("rtx: {error}"),
+        WatchEvent::RenderFailed(error) => tell!("rtx: render failed: {error}"),
+    })?;
     Ok(())
 }
 

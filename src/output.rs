@@ -123,6 +123,18 @@ pub fn write_film_atomically(
     }
 }
 
+/// An 8-bit PNG of a film, in memory, without provenance: for the
+/// `rtx watch` preview page.
+pub fn png_bytes(film: &crate::film::Framebuffer) -> Result<Vec<u8>, String> {
+    encode_png(
+        film.width,
+        film.height,
+        png::BitDepth::Eight,
+        &film.to_srgb8(),
+        None,
+    )
+}
+
 /// Writes RGB PNG samples as they are stored (8-bit, or 16-bit
 /// big-endian) with `provenance`: for merged farm tiles, through the same
 /// encoder as a render's PNG, so the same pixels give the same bytes.

@@ -8,6 +8,7 @@
 //! while tracing. Per-row statistics are collected in row order and summed
 //! sequentially, so even the floating-point noise estimate is reproducible.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -84,6 +85,21 @@ pub fn render(
     options: &RenderOptions,
     on_row_done: &(dyn Fn() + Sync),
 ) -> Result<(Framebuffer, RenderStats), RenderError> {
+    let never = AtomicBool::new(false);
+    let rendered = render_unless_cancelled(world, settings, options, on_row_done, &never)?;
+    Ok(rendered.expect("a render that nobody cancels finishes"))
+}
+
+/// [`render`], stopping early once `cancel` is set (checked once per row,
+/// never per ray): `None` then. For `rtx watch`, where a newer save makes
+/// a render in progress stale.
+pub fn render_unless_cancelled(
+    world: &World,
+    settings: &RenderSettings,
+    options: &RenderOptions,
+    on_row_done: &(dyn Fn() + Sync),
+    cancel: &AtomicBool,
+) -> Result<Option<(Framebuffer, RenderStats)>, RenderError> {
     let (image_width, image_height) = (settings.camera.width, settings.camera.height);
     let area = options.crop.unwrap_or(PixelRect {
         x: 0,
@@ -125,6 +141,9 @@ pub fn render(
             .map_init(TraceScratch::default, |scratch, (row, row_pixels)| {
                 let y = area.y + row as u32;
                 let mut stats = RowStats::default();
+                if cancel.load(Ordering::Relaxed) {
+                    return stats;
+                }
                 for (column, pixel) in row_pixels.iter_mut().enumerate() {
                     let x = area.x + column as u32;
                     *pixel = render_pixel(world, settings, x, y, scratch, &mut stats);
@@ -134,6 +153,9 @@ pub fn render(
             })
             .collect()
     });
+    if cancel.load(Ordering::Relaxed) {
+        return Ok(None);
+    }
     let seconds = started.elapsed().as_secs_f64();
     let mut counts = RayCounts::default();
     let mut squared_error_sum = 0.0;
@@ -175,14 +197,14 @@ pub fn render(
             build_seconds: world.shared.meshes.iter().map(|m| m.build_seconds).sum(),
         },
     };
-    Ok((
+    Ok(Some((
         Framebuffer {
             width: area.width,
             height: area.height,
             pixels,
         },
         stats,
-    ))
+    )))
 }
 
 /// What one row contributes to the render statistics.

@@ -119,6 +119,23 @@ impl AssetRequests {
     }
 
     /// Whether the scene needs no files.
+    /// Every file the scene uses (textures, meshes), once each, in the
+    /// order requested: what a watch must watch besides the scene.
+    pub fn files(&self) -> Vec<PathBuf> {
+        let mut files: Vec<PathBuf> = Vec::new();
+        for file in self
+            .images
+            .iter()
+            .map(|r| &r.file)
+            .chain(self.meshes.iter().map(|r| &r.file))
+        {
+            if !files.contains(file) {
+                files.push(file.clone());
+            }
+        }
+        files
+    }
+
     pub fn is_empty(&self) -> bool {
         self.images.is_empty() && self.meshes.is_empty()
     }

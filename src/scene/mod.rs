@@ -42,6 +42,8 @@ pub struct LoadedScene {
     pub source_hash: u64,
     /// FNV-1a hash of every asset file the scene uses, in the order read.
     pub assets_hash: u64,
+    /// The asset files (textures, meshes) the scene uses.
+    pub asset_files: Vec<std::path::PathBuf>,
 }
 
 /// Whether the text at a 1-based line and column is the fraction of a
@@ -139,6 +141,7 @@ pub fn load_scene_text(
         &mut diagnostics,
     );
     let has_errors = diagnostics.iter().any(|d| d.severity == Severity::Error);
+    let asset_files = scene.assets.files();
     match scene.settings {
         Some(settings) if !has_errors => Ok(LoadedScene {
             world: {
@@ -150,6 +153,7 @@ pub fn load_scene_text(
             warnings: diagnostics,
             source_hash: crate::provenance::fnv1a_64(text.as_bytes()),
             assets_hash,
+            asset_files,
         }),
         _ => Err(SceneError::Invalid { diagnostics }),
     }
