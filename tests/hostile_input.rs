@@ -358,7 +358,8 @@ fn diagnostics_come_in_file_order_as_human_short_or_json() {
         String::from_utf8_lossy(&output.stderr).into_owned()
     };
     let human = run("human");
-    assert!(human.contains(" 5 |     Sphere(material: \"flor\"),"), "{human}");
+    assert!(human.contains("5 |     Sphere(material: \"flor\"),"), "{human}");
+    assert!(human.contains("d.ron:5:12"), "the location is given: {human}");
     assert!(
         human.contains("^^^^^^^^^^^^^^^^"),
         "the whole field is underlined: {human}"

@@ -261,59 +261,66 @@ impl Diagnostic {
     /// The diagnostic rustc-style, with the line of `source` it points at
     /// and the element underlined up to its end (or the line's end).
     pub fn to_human(&self, source: Option<&str>, color: bool) -> String {
-        let paint = |code: &str, text: &str| {
-            if color {
-                format!("\u{1b}[{code}m{text}\u{1b}[0m")
-            } else {
-                text.to_string()
-            }
-        };
-        let severity_color = match self.severity {
-            Severity::Error => "1;31",
-            Severity::Warning => "1;33",
+        use annotate_snippets::{Level, Renderer, Snippet};
+        let level = match self.severity {
+            Severity::Error => Level::Error,
+            Severity::Warning => Level::Warning,
         };
         let (message, help) = self.message_and_help();
-        let mut out = format!("{}: ", paint(severity_color, self.severity_name()));
-        if !self.path.is_empty() {
-            out.push_str(&paint("1", &format!("{}: ", self.path)));
-        }
-        out.push_str(&paint("1", message));
-        out.push('\n');
-        if let Some(location) = self.location {
-            out.push_str(&format!(
-                "  {} {}:{}\n",
-                paint("1;34", "-->"),
-                self.file,
-                location
-            ));
-            let line_text = source.and_then(|s| s.lines().nth(location.line as usize - 1));
-            if let Some(line_text) = line_text {
-                let number = location.line.to_string();
-                let gutter = " ".repeat(number.len());
-                let start = location.column as usize - 1;
-                let length = line_text.chars().count();
-                let end = match self.end {
-                    Some(end) if end.line == location.line => (end.column as usize - 1).max(start + 1),
-                    _ => length.max(start + 1),
+        let title = if self.path.is_empty() {
+            message.to_string()
+        } else {
+            format!("{}: {message}", self.path)
+        };
+        let help = help.map(|help| format!("did you mean {help}"));
+        let at = self.location.map(|l| format!("at {}:{l}", self.file));
+        let line_text = self
+            .location
+            .and_then(|location| source?.lines().nth((location.line as usize).checked_sub(1)?));
+        let mut report = level.title(&title);
+        match (self.location, line_text) {
+            (Some(location), Some(line_text)) => {
+                // Columns count characters; the span is in bytes of the line.
+                let byte_at = |column: usize| {
+                    line_text
+                        .char_indices()
+                        .nth(column)
+                        .map_or(line_text.len(), |(byte, _)| byte)
                 };
-                out.push_str(&format!(" {gutter} {}\n", paint("1;34", "|")));
-                out.push_str(&format!(
-                    " {} {} {line_text}\n",
-                    paint("1;34", &number),
-                    paint("1;34", "|")
-                ));
-                out.push_str(&format!(
-                    " {gutter} {} {}{}\n",
-                    paint("1;34", "|"),
-                    " ".repeat(start),
-                    paint(severity_color, &"^".repeat(end - start))
-                ));
+                let start = byte_at(location.column as usize - 1);
+                let end = match self.end {
+                    Some(end) if end.line == location.line => byte_at(end.column as usize - 1),
+                    _ => line_text.len(),
+                };
+                // At least one character is underlined (a span at the end of
+                // a line underlines the place after it).
+                let end = if end > start {
+                    end
+                } else {
+                    byte_at(location.column as usize).max(start + 1)
+                };
+                report = report.snippet(
+                    Snippet::source(line_text)
+                        .line_start(location.line as usize)
+                        .origin(&self.file)
+                        .annotation(level.span(start..end)),
+                );
+            }
+            _ => {
+                if let Some(at) = &at {
+                    report = report.footer(Level::Note.title(at));
+                }
             }
         }
-        if let Some(help) = help {
-            out.push_str(&format!("  = {}: did you mean {help}\n", paint("1", "help")));
+        if let Some(help) = &help {
+            report = report.footer(Level::Help.title(help));
         }
-        out
+        let renderer = if color {
+            Renderer::styled()
+        } else {
+            Renderer::plain()
+        };
+        format!("{}\n", renderer.render(report))
     }
 
     /// The diagnostic in `format`.
