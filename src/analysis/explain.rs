@@ -201,8 +201,9 @@ impl TraceObserver for Recorder<'_> {
         self.current_ray().outcome = RayOutcome::Missed { term: triple(term) };
     }
 
-    fn ray_hit(&mut self, hit: &SurfaceHit, material: usize, weight: Color) {
+    fn ray_hit(&mut self, hit: &SurfaceHit, weight: Color) {
         let world = self.world;
+        let material = world.material_index(hit);
         let primitive = &world.primitives[hit.primitive];
         let element = world.elements.get(primitive.element as usize);
         self.current_ray().outcome = RayOutcome::Hit(HitRecord {

@@ -68,6 +68,9 @@ pub enum LightOutcome {
 /// renderer traces with [`NoObserver`], whose calls compile away, so the
 /// hook costs a render nothing.
 pub trait TraceObserver {
+    /// Whether the observer notes anything; with `false` the tracer skips
+    /// every call and the work for its arguments.
+    const ACTIVE: bool = true;
     /// Pixel sample `sample` starts, through film position `film`.
     fn sample_started(&mut self, _sample: u32, _film: (f64, f64)) {}
     /// The sample's colour, as it enters the pixel's mean (a non-finite
@@ -79,9 +82,10 @@ pub trait TraceObserver {
     fn ray_started(&mut self, _kind: RayKind, _depth: u32, _ray: &Ray, _weight: Color) {}
     /// The ray left the scene: `term` (weight x background) is added.
     fn ray_missed(&mut self, _term: Color) {}
-    /// The ray hit `hit` with material `material`; `weight` includes the
-    /// attenuation along the segment.
-    fn ray_hit(&mut self, _hit: &SurfaceHit, _material: usize, _weight: Color) {}
+    /// The ray hit `hit`; `weight` includes the attenuation along the
+    /// segment. (Arguments are what the tracer has at hand anyway: work
+    /// done only for an observer would not compile away.)
+    fn ray_hit(&mut self, _hit: &SurfaceHit, _weight: Color) {}
     /// The ray went on, unshaded, past a false interface (leaving a medium
     /// it is not innermost in).
     fn passed_false_interface(&mut self) {}
@@ -101,7 +105,9 @@ pub trait TraceObserver {
 /// The observer of an ordinary render: it notes nothing.
 pub struct NoObserver;
 
-impl TraceObserver for NoObserver {}
+impl TraceObserver for NoObserver {
+    const ACTIVE: bool = false;
+}
 
 #[derive(Clone, Copy, Debug)]
 struct PendingRay {
@@ -195,9 +201,13 @@ pub fn trace_camera_ray_observed<O: TraceObserver>(
             RayKind::Reflection => counts.reflection += 1,
             RayKind::Refraction => counts.refraction += 1,
         }
-        observer.ray_started(current.kind, current.depth, &current.ray, current.weight);
+        if O::ACTIVE {
+            observer.ray_started(current.kind, current.depth, &current.ray, current.weight);
+        }
         let Some(hit) = world.intersect(&current.ray) else {
-            observer.ray_missed(current.weight * world.background);
+            if O::ACTIVE {
+                observer.ray_missed(current.weight * world.background);
+            }
             total += current.weight * world.background;
             continue;
         };
@@ -207,14 +217,20 @@ pub fn trace_camera_ray_observed<O: TraceObserver>(
             current.weight * (-current.extinction * hit.distance).exp()
         };
         let material = world.material_of(&hit);
-        observer.ray_hit(&hit, world.material_index(&hit), weight);
+        if O::ACTIVE {
+            observer.ray_hit(&hit, weight);
+        }
         let offsets = current
             .differential
             .as_ref()
             .and_then(|d| differentials::offset_hits(world, &hit, d));
         if let Some(continued) = past_false_interface(world, &hit, &current, weight, offsets.as_ref()) {
-            observer.passed_false_interface();
-            observer.ray_queued(continued.kind, Color::ONE, continued.weight, true);
+            if O::ACTIVE {
+                observer.passed_false_interface();
+            }
+            if O::ACTIVE {
+                observer.ray_queued(continued.kind, Color::ONE, continued.weight, true);
+            }
             pending.push(continued);
             continue;
         }
@@ -238,7 +254,9 @@ pub fn trace_camera_ray_observed<O: TraceObserver>(
             .as_ref()
             .map(|offsets| differentials::uv_footprint(world, &hit, offsets));
         let factor = weight * world.base_color(&hit, material, footprint.as_ref());
-        observer.shaded(factor, local);
+        if O::ACTIVE {
+            observer.shaded(factor, local);
+        }
         total += factor * local;
         scratch.shadow_variance += factor * factor * sampler.variance;
         if current.depth < settings.reflection_depth {
@@ -310,25 +328,33 @@ fn shade_direct<O: TraceObserver>(
     let normal = shading_normal_on_side(point, side);
     let to_viewer = -ray.direction;
     let mut color = material.ambient * world.ambient;
-    observer.ambient_term(color);
+    if O::ACTIVE {
+        observer.ambient_term(color);
+    }
     for (light_index, light) in world.lights.iter().enumerate() {
         let to_light = light.position - point.position;
         // One decision for "is the light above this side of the surface",
         // shared with the shadow ray's origin offset.
         if point.side_towards(to_light) != side {
-            observer.light_term(light_index, LightOutcome::BelowHorizon, Color::ZERO);
+            if O::ACTIVE {
+                observer.light_term(light_index, LightOutcome::BelowHorizon, Color::ZERO);
+            }
             continue;
         }
         let distance = to_light.length();
         if distance == 0.0 {
-            observer.light_term(light_index, LightOutcome::AtTheLight, Color::ZERO);
+            if O::ACTIVE {
+                observer.light_term(light_index, LightOutcome::AtTheLight, Color::ZERO);
+            }
             continue;
         }
         let light_direction = to_light / distance;
         let cos_light = normal.dot(light_direction).max(0.0);
         let emission = light.emission_factor(-light_direction);
         if emission == 0.0 {
-            observer.light_term(light_index, LightOutcome::OutsideCone, Color::ZERO);
+            if O::ACTIVE {
+                observer.light_term(light_index, LightOutcome::OutsideCone, Color::ZERO);
+            }
             continue;
         }
         let visibility = if settings.mode.shadow {
@@ -348,7 +374,9 @@ fn shade_direct<O: TraceObserver>(
                     fraction: 0.0,
                     rays_cast: visibility.rays_cast,
                 };
-                observer.light_term(light_index, outcome, Color::ZERO);
+                if O::ACTIVE {
+                    observer.light_term(light_index, outcome, Color::ZERO);
+                }
                 continue;
             }
             visibility
@@ -378,7 +406,9 @@ fn shade_direct<O: TraceObserver>(
         } else {
             LightOutcome::NotShadowTested
         };
-        observer.light_term(light_index, outcome, contribution * visibility.fraction);
+        if O::ACTIVE {
+            observer.light_term(light_index, outcome, contribution * visibility.fraction);
+        }
         color += contribution * visibility.fraction;
         sampler.variance += contribution * contribution * visibility.variance();
     }
@@ -527,7 +557,9 @@ fn spawn_secondary_rays<O: TraceObserver>(
                     bend: Bend| {
         let weight = weight * share;
         let queued = weight.max_element() >= MIN_RAY_WEIGHT;
-        observer.ray_queued(kind, share, weight, queued);
+        if O::ACTIVE {
+            observer.ray_queued(kind, share, weight, queued);
+        }
         if queued {
             pending.push(PendingRay {
                 ray: hit.point.spawn_ray(new_direction),

@@ -257,7 +257,9 @@ pub fn render_pixel_observed<O: TraceObserver>(
         };
         let offset = pixel_sample(settings.sampling.sampler, &key, count);
         let (film_x, film_y) = (f64::from(x) + offset.x, f64::from(y) + offset.y);
-        observer.sample_started(sample, (film_x, film_y));
+        if O::ACTIVE {
+            observer.sample_started(sample, (film_x, film_y));
+        }
         let (ray, differential) = if world.needs_footprints {
             let (ray, differential) =
                 settings
@@ -281,7 +283,9 @@ pub fn render_pixel_observed<O: TraceObserver>(
             stats.counts.non_finite_samples += 1;
             color = Color::ZERO;
         }
-        observer.sample_finished(color);
+        if O::ACTIVE {
+            observer.sample_finished(color);
+        }
         // Welford's running mean and sum of squared deviations.
         let n = f64::from(sample + 1);
         let delta = color - mean;

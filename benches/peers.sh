@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Throughput against POV-Ray 3.7 on the peer scenes (examples/bench_scenes.rs
+# writes each as an rtx scene and its POV-Ray twin, casting the same rays),
+# both with 2 threads at 640x480, in one run on one machine. Prints render
+# seconds and rays/s for each, and POV-Ray's time over rtx's (the speed-up).
+# rtx's time is its render (after loading); POV-Ray's is its Trace Time.
+# Each is the fastest of 3 runs.
+#
+#   bash benches/peers.sh
+# POV-Ray is `apt-get install povray`. Mitsuba 3 is not run by this script.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --quiet --bin rtx --example bench_scenes
+out=target/bench/peers
+mkdir -p "$out"
+./target/release/examples/bench_scenes "$out" > /dev/null
+have_povray=0
+command -v povray > /dev/null && have_povray=1
+[ "$have_povray" = 1 ] || echo "POV-Ray is not installed (apt-get install povray): rtx only"
+
+fastest() { sort -g | head -n 1; }
+echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx |"
+echo "|---|---|---|---|---|---|"
+for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 glass__spp16 hyperboloid__spp16; do
+  rtx_s=() rtx_m=""
+  for _ in 1 2 3; do
+    line=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx.png" --threads 2)
+    rtx_s+=("$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' <<< "$line")")
+    rtx_m=$(sed -E 's|.* ([0-9.]+) Mrays/s.*|\1|' <<< "$line")
+  done
+  rtx_best=$(printf '%s\n' "${rtx_s[@]}" | fastest)
+  rays=$(awk -v s="${rtx_s[2]}" -v m="$rtx_m" 'BEGIN { print s * m }')
+  rtx_rate=$(awk -v r="$rays" -v s="$rtx_best" 'BEGIN { printf "%.2f", r / s }')
+  pov_best="-" pov_rate="-" ratio="-"
+  if [ "$have_povray" = 1 ]; then
+    aa=()
+    case $name in *spp16*) aa=(+A0.0 +AM1 +R4 +J1.0) ;; esac
+    pov_s=()
+    for _ in 1 2 3; do
+      log=$(povray "+I$out/$name.pov" "+O$out/$name.pov.png" +FN +W640 +H480 -D +WT2 File_Gamma=1.0 "${aa[@]}" 2>&1)
+      pov_s+=("$(grep 'Trace Time' <<< "$log" | sed -E 's/.*\(([0-9.]+) seconds\).*/\1/')")
+      pov_rays=$(grep -E '^Rays:' <<< "$log" | awk '{ print $2 }')
+    done
+    pov_best=$(printf '%s\n' "${pov_s[@]}" | fastest)
+    pov_rate=$(awk -v r="$pov_rays" -v s="$pov_best" 'BEGIN { printf "%.2f", r / s / 1e6 }')
+    ratio=$(awk -v p="$pov_best" -v r="$rtx_best" 'BEGIN { printf "%.2f", p / r }')
+  fi
+  echo "| $name | $rtx_best | $rtx_rate | $pov_best | $pov_rate | $ratio |"
+done
