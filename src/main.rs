@@ -848,9 +848,14 @@ fn run_converge(args: ConvergeArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let written = report.write(&args.out)?;
     if !args.quiet {
-        for (method, slope) in report.slopes() {
-            let slope = slope.map_or("n/a".to_string(), |s| format!("{s:.2}"));
-            say!("{method}: slope of log RMSE against log seconds {slope}");
+        for ((method, slope), (_, ray_slope)) in report.slopes().into_iter().zip(report.slopes_against_rays())
+        {
+            let show = |slope: Option<f64>| slope.map_or("n/a".to_string(), |s| format!("{s:.2}"));
+            say!(
+                "{method}: slope of log RMSE against log seconds {}, against log rays per pixel {}",
+                show(slope),
+                show(ray_slope)
+            );
         }
         for path in written {
             say!("wrote {}", path.display());

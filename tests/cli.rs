@@ -198,13 +198,25 @@ fn converge_writes_csv_markdown_and_plot_for_a_tiny_scene() {
     let csv = std::fs::read_to_string(dir.join("convergence.csv")).expect("csv");
     // Header, 2 samplers x 5 AA levels, 2 early-exit settings x 3 shadow levels.
     assert_eq!(csv.lines().count(), 1 + 10 + 6, "{csv}");
-    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 13));
+    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 15));
+    // Each row names the reference it was measured against, and its work.
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert!(rows[..10].iter().all(|r| r[1] == "anti-aliasing"), "{csv}");
+    assert!(rows[10..].iter().all(|r| r[1] == "soft shadows"), "{csv}");
+    assert!(
+        rows.iter()
+            .all(|r| r[6].parse::<f64>().is_ok_and(|rays| rays >= 1.0)),
+        "{csv}"
+    );
     let md = std::fs::read_to_string(dir.join("convergence.md")).expect("md");
     for section in [
         "## References",
         "## Fitted slopes",
         "## Early exit",
         "## Fastest setting",
+        "Against the anti-aliasing reference",
+        "Against the soft shadows reference",
+        "slope against rays",
     ] {
         assert!(md.contains(section), "missing {section}");
     }

@@ -2,11 +2,15 @@
 //!
 //! The sweep renders a scene at every anti-aliasing level with both pixel
 //! samplers and at every soft-shadow level with the early exit on and off,
-//! times each (median of several renders, loading excluded) and measures its
-//! error against a high-sample reference. Two references are rendered with
-//! different seeds; their mean is the reference and half their RMS
-//! difference estimates its own remaining noise, which bounds the smallest
-//! error the sweep can resolve.
+//! times each (the fastest of several renders, loading excluded: the minimum
+//! is the least disturbed by other work on a shared machine) and measures
+//! its error against a high-sample reference. Two references are rendered
+//! with seeds of their own, independent of the measured renders' (with the
+//! same seed, the measured rays would be the first rays of the reference
+//! and its error would be understated); their mean is the reference and half
+//! their RMS difference estimates its own remaining noise, which bounds the
+//! smallest error the sweep can resolve. Each setting also records its rays
+//! per pixel, so error can be read against work as well as against time.
 //!
 //! The anti-aliasing reference uses `reference_spp` stratified samples (and,
 //! for soft-shadow scenes, the scene's shadow rays capped at 64, early exit
@@ -33,6 +37,12 @@ pub const SWEPT_SHADOW_RAYS: [u32; 3] = [10, 50, 500];
 /// above which a pixel counts as penumbra (far below one 8-bit step, far
 /// above rounding).
 pub const PENUMBRA_THRESHOLD: f64 = 1e-9;
+/// Seed offsets of the two reference renders; the measured renders use 0.
+const REFERENCE_SEED_OFFSETS: [u64; 2] = [0x5eed_0001, 0x5eed_0002];
+const _: () = assert!(
+    REFERENCE_SEED_OFFSETS[0] != 0 && REFERENCE_SEED_OFFSETS[1] != 0,
+    "a reference must not share the measured renders' seed"
+);
 /// Most shadow rays per query in the anti-aliasing reference.
 pub const REFERENCE_SHADOW_RAYS_CAP: u32 = 64;
 
@@ -60,7 +70,13 @@ impl Default for ConvergenceOptions {
 pub struct SweepResult {
     pub method: String,
     pub sampling: SamplingSettings,
-    /// Median render time.
+    /// Index of the reference it was measured against (in
+    /// [`ConvergenceReport::references`]): errors are comparable only
+    /// within one reference.
+    pub reference: usize,
+    /// Rays cast per pixel: the work, free of timing noise.
+    pub rays_per_pixel: f64,
+    /// Fastest of the timed renders.
     pub seconds: f64,
     pub metrics: ErrorMetrics,
     /// Mean shadow rays per shading point and light (0 without shadows).
@@ -148,8 +164,9 @@ impl Sweep<'_> {
         name: &str,
         sampling: SamplingSettings,
     ) -> Result<(Framebuffer, ReferenceInfo), RenderError> {
-        let (first, stats) = self.render_once(&settings.with_sampling(sampling, 0))?;
-        let (second, _) = self.render_once(&settings.with_sampling(sampling, 0x5eed))?;
+        let (first, stats) =
+            self.render_once(&settings.with_sampling(sampling, REFERENCE_SEED_OFFSETS[0]))?;
+        let (second, _) = self.render_once(&settings.with_sampling(sampling, REFERENCE_SEED_OFFSETS[1]))?;
         let difference = compare(&first, &second, None).rmse;
         let mean = Framebuffer {
             width: first.width,
@@ -170,13 +187,15 @@ impl Sweep<'_> {
         Ok((mean, info))
     }
 
-    /// Median-timed renders of one setting, and its error.
+    /// Timed renders of one setting (the fastest kept), and its error
+    /// against reference number `reference_index`.
     fn measure(
         &mut self,
         settings: &RenderSettings,
         method: &str,
         sampling: SamplingSettings,
         reference: &Framebuffer,
+        reference_index: usize,
     ) -> Result<(SweepResult, Framebuffer), RenderError> {
         let variant = settings.with_sampling(sampling, 0);
         let (image, stats) = self.render_once(&variant)?;
@@ -184,12 +203,14 @@ impl Sweep<'_> {
         for _ in 1..self.options.runs.max(3) {
             times.push(self.render_once(&variant)?.1.seconds);
         }
-        times.sort_by(f64::total_cmp);
         let counts = stats.counts;
+        let pixels = f64::from(image.width) * f64::from(image.height);
         let result = SweepResult {
             method: method.to_string(),
             sampling,
-            seconds: times[times.len() / 2],
+            reference: reference_index,
+            rays_per_pixel: counts.total() as f64 / pixels,
+            seconds: times.iter().copied().fold(f64::INFINITY, f64::min),
             metrics: compare(&image, reference, None),
             shadow_rays_per_query: if counts.light_queries > 0 {
                 counts.shadow as f64 / counts.light_queries as f64
@@ -251,7 +272,7 @@ pub fn run_convergence(
                 ..own
             };
             let method = format!("AA {}", sampler.name());
-            results.push(sweep.measure(settings, &method, sampling, &aa_reference)?.0);
+            results.push(sweep.measure(settings, &method, sampling, &aa_reference, 0)?.0);
         }
     }
 
@@ -287,7 +308,7 @@ pub fn run_convergence(
                     ..own
                 };
                 let method = format!("soft shadows (early exit {})", if early { "on" } else { "off" });
-                let (result, image) = sweep.measure(settings, &method, sampling, &shadow_reference)?;
+                let (result, image) = sweep.measure(settings, &method, sampling, &shadow_reference, 1)?;
                 images.push((rays, early, image, result.clone()));
                 results.push(result);
             }

@@ -9,9 +9,14 @@ use crate::analysis::plot::{Series, log_log_chart, log_log_slope};
 impl ConvergenceReport {
     /// Methods in first-appearance order, with their (seconds, RMSE) points.
     pub fn series(&self) -> Vec<(String, Vec<(f64, f64)>)> {
+        self.series_against(|r| r.seconds)
+    }
+
+    /// Methods in first-appearance order, with their (x, RMSE) points.
+    fn series_against(&self, x: impl Fn(&SweepResult) -> f64) -> Vec<(String, Vec<(f64, f64)>)> {
         let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
         for result in &self.results {
-            let point = (result.seconds, result.metrics.rmse);
+            let point = (x(result), result.metrics.rmse);
             match series.iter_mut().find(|(method, _)| *method == result.method) {
                 Some((_, points)) => points.push(point),
                 None => series.push((result.method.clone(), vec![point])),
@@ -31,19 +36,33 @@ impl ConvergenceReport {
             .collect()
     }
 
+    /// Fitted log-log slope of RMSE against rays per pixel, per method:
+    /// the timing-free rate (-0.5 for independent samples, steeper for
+    /// stratified ones on smooth integrands).
+    pub fn slopes_against_rays(&self) -> Vec<(String, Option<f64>)> {
+        self.series_against(|r| r.rays_per_pixel)
+            .into_iter()
+            .map(|(method, points)| (method, log_log_slope(&points)))
+            .collect()
+    }
+
     pub fn to_csv(&self) -> String {
         let mut csv = String::from(
-            "method,sampler,spp,shadow_rays,early_exit,seconds,rmse,psnr_db,rel_mse,mean_abs,max_abs,shadow_rays_per_point,noise_estimate\n",
+            "method,reference,sampler,spp,shadow_rays,early_exit,rays_per_pixel,seconds,rmse,psnr_db,rel_mse,mean_abs,max_abs,shadow_rays_per_point,noise_estimate\n",
         );
         for r in &self.results {
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{},{:.6},{:.6e},{:.3},{:.6e},{:.6e},{:.6e},{:.3},{}",
+                "{},{},{},{},{},{},{:.3},{:.6},{:.6e},{:.3},{:.6e},{:.6e},{:.6e},{:.3},{}",
                 r.method,
+                self.references
+                    .get(r.reference)
+                    .map_or("?", |reference| reference.name.as_str()),
                 r.sampling.sampler.name(),
                 r.sampling.samples_per_pixel,
                 shadow_rays_label(&r.sampling),
                 r.sampling.early_exit,
+                r.rays_per_pixel,
                 r.seconds,
                 r.metrics.rmse,
                 r.metrics.psnr,
@@ -57,11 +76,13 @@ impl ConvergenceReport {
         csv
     }
 
-    /// The fastest measured setting whose RMSE is at most `target`.
-    pub fn fastest_to(&self, target: f64) -> Option<&SweepResult> {
+    /// The fastest setting measured against reference `reference` whose
+    /// RMSE is at most `target` (errors against different references are
+    /// not comparable).
+    pub fn fastest_to(&self, target: f64, reference: usize) -> Option<&SweepResult> {
         self.results
             .iter()
-            .filter(|r| r.metrics.rmse <= target)
+            .filter(|r| r.reference == reference && r.metrics.rmse <= target)
             .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
     }
 
@@ -120,14 +141,19 @@ impl ConvergenceReport {
                 r.noise_estimate.map_or("n/a".to_string(), |n| format!("{n:.2e}")),
             );
         }
-        let _ = writeln!(md, "\n## Fitted slopes of log RMSE against log seconds\n");
-        let _ = writeln!(md, "| method | slope |");
-        let _ = writeln!(md, "|---|---|");
-        for (method, slope) in self.slopes() {
+        let _ = writeln!(md, "\n## Fitted slopes of log RMSE\n");
+        let _ = writeln!(
+            md,
+            "Against log seconds (the fastest of the timed renders) and against log rays per pixel (free of timing noise).\n"
+        );
+        let _ = writeln!(md, "| method | slope against seconds | slope against rays |");
+        let _ = writeln!(md, "|---|---|---|");
+        for ((method, slope), (_, ray_slope)) in self.slopes().into_iter().zip(self.slopes_against_rays()) {
             let _ = writeln!(
                 md,
-                "| {method} | {} |",
-                slope.map_or("n/a".to_string(), |s| format!("{s:.2}"))
+                "| {method} | {} | {} |",
+                slope.map_or("n/a".to_string(), |s| format!("{s:.2}")),
+                ray_slope.map_or("n/a".to_string(), |s| format!("{s:.2}"))
             );
         }
         if !self.early_exit.is_empty() {
@@ -155,29 +181,36 @@ impl ConvergenceReport {
             }
         }
         let _ = writeln!(md, "\n## Fastest setting for a target error\n");
-        let _ = writeln!(md, "| target RMSE | fastest setting | seconds | RMSE |");
-        let _ = writeln!(md, "|---|---|---|---|");
-        let floor = self.references.iter().map(|r| r.own_rmse).fold(0.0, f64::max);
-        for target in [0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001] {
-            if target < 2.0 * floor {
-                continue;
-            }
-            match self.fastest_to(target) {
-                Some(r) => {
-                    let _ = writeln!(
-                        md,
-                        "| {target} | {}, {} spp, shadow rays {} | {:.4} | {:.3e} |",
-                        r.method,
-                        r.sampling.samples_per_pixel,
-                        shadow_rays_label(&r.sampling),
-                        r.seconds,
-                        r.metrics.rmse
-                    );
+        let _ = writeln!(
+            md,
+            "Ranked within each reference: errors against different references are not comparable.\n"
+        );
+        for (index, reference) in self.references.iter().enumerate() {
+            let _ = writeln!(md, "Against the {} reference:\n", reference.name);
+            let _ = writeln!(md, "| target RMSE | fastest setting | seconds | RMSE |");
+            let _ = writeln!(md, "|---|---|---|---|");
+            for target in [0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001] {
+                if target < 2.0 * reference.own_rmse {
+                    continue;
                 }
-                None => {
-                    let _ = writeln!(md, "| {target} | not reached by any swept setting | | |");
+                match self.fastest_to(target, index) {
+                    Some(r) => {
+                        let _ = writeln!(
+                            md,
+                            "| {target} | {}, {} spp, shadow rays {} | {:.4} | {:.3e} |",
+                            r.method,
+                            r.sampling.samples_per_pixel,
+                            shadow_rays_label(&r.sampling),
+                            r.seconds,
+                            r.metrics.rmse
+                        );
+                    }
+                    None => {
+                        let _ = writeln!(md, "| {target} | not reached by any swept setting | | |");
+                    }
                 }
             }
+            let _ = writeln!(md);
         }
         md
     }
