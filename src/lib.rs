@@ -28,6 +28,7 @@
 
 pub mod accel;
 pub mod analysis;
+pub mod bounded_read;
 pub mod camera;
 pub mod color;
 pub mod farm;

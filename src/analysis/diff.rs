@@ -151,17 +151,10 @@ pub fn read_image(path: &Path) -> Result<(RgbImage, Option<Provenance>), DiffErr
         path: path.to_path_buf(),
         message,
     };
-    use std::io::Read as _;
     let file = std::fs::File::open(path).map_err(|e| read_error(e.to_string()))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_DIFF_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| read_error(e.to_string()))?;
-    if bytes.len() as u64 > MAX_DIFF_FILE_BYTES {
-        return Err(read_error(format!(
-            "the file is larger than {MAX_DIFF_FILE_BYTES} bytes"
-        )));
-    }
+    let bytes = crate::bounded_read::read_at_most(file, MAX_DIFF_FILE_BYTES)
+        .map_err(|e| read_error(e.to_string()))?
+        .ok_or_else(|| read_error(format!("the file is larger than {MAX_DIFF_FILE_BYTES} bytes")))?;
     // The same limits as a render's: at most the largest image rtx writes,
     // checked from the header before decoding.
     let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes))

@@ -40,17 +40,10 @@ pub fn read_tile(path: &Path) -> Result<TileImage, FarmError> {
         path: path.to_path_buf(),
         message,
     };
-    use std::io::Read as _;
     let file = std::fs::File::open(path).map_err(|e| read_error(e.to_string()))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_TILE_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| read_error(e.to_string()))?;
-    if bytes.len() as u64 > MAX_TILE_FILE_BYTES {
-        return Err(read_error(format!(
-            "the file is larger than {MAX_TILE_FILE_BYTES} bytes"
-        )));
-    }
+    let bytes = crate::bounded_read::read_at_most(file, MAX_TILE_FILE_BYTES)
+        .map_err(|e| read_error(e.to_string()))?
+        .ok_or_else(|| read_error(format!("the file is larger than {MAX_TILE_FILE_BYTES} bytes")))?;
     let provenance = crate::output::read_provenance(&bytes).ok_or_else(|| FarmError::NoProvenance {
         path: path.to_path_buf(),
     })?;

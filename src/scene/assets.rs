@@ -349,7 +349,6 @@ pub enum TextureError {
 
 /// Decodes an image file from sRGB into linear texels.
 pub fn decode_image(path: &Path) -> Result<ImageTexture, TextureError> {
-    use std::io::Read as _;
     let file = std::fs::File::open(path).map_err(|error| match error.kind() {
         std::io::ErrorKind::NotFound => TextureError::Missing,
         _ => TextureError::Unreadable(error),
@@ -359,15 +358,13 @@ pub fn decode_image(path: &Path) -> Result<ImageTexture, TextureError> {
             "not a regular file",
         )));
     }
-    let mut bytes = Vec::new();
-    file.take(MAX_TEXTURE_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(TextureError::Unreadable)?;
-    if bytes.len() as u64 > MAX_TEXTURE_FILE_BYTES {
-        return Err(TextureError::TooLarge(format!(
-            "the file is larger than {MAX_TEXTURE_FILE_BYTES} bytes (or endless)"
-        )));
-    }
+    let bytes = crate::bounded_read::read_at_most(file, MAX_TEXTURE_FILE_BYTES)
+        .map_err(TextureError::Unreadable)?
+        .ok_or_else(|| {
+            TextureError::TooLarge(format!(
+                "the file is larger than {MAX_TEXTURE_FILE_BYTES} bytes (or endless)"
+            ))
+        })?;
     if bytes.is_empty() {
         return Err(TextureError::Empty);
     }

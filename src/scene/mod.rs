@@ -74,21 +74,18 @@ pub fn load_scene_file(path: &Path, overrides: &SceneOverrides) -> Result<Loaded
 /// The text of a scene file: at most [`MAX_SCENE_FILE_BYTES`], UTF-8 (a
 /// byte-order mark is skipped), or a located error.
 pub fn read_scene_file(path: &Path) -> Result<String, SceneError> {
-    use std::io::Read as _;
     let error = |reason: String| SceneError::Read {
         path: path.to_path_buf(),
         reason,
     };
     let file = std::fs::File::open(path).map_err(|e| error(e.to_string()))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_SCENE_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| error(e.to_string()))?;
-    if bytes.len() as u64 > MAX_SCENE_FILE_BYTES {
-        return Err(error(format!(
-            "the file is larger than the limit of {MAX_SCENE_FILE_BYTES} bytes (or endless)"
-        )));
-    }
+    let bytes = crate::bounded_read::read_at_most(file, MAX_SCENE_FILE_BYTES)
+        .map_err(|e| error(e.to_string()))?
+        .ok_or_else(|| {
+            error(format!(
+                "the file is larger than the limit of {MAX_SCENE_FILE_BYTES} bytes (or endless)"
+            ))
+        })?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let offset = e.utf8_error().valid_up_to();
         let prefix = &e.as_bytes()[..offset];
