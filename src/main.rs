@@ -518,7 +518,9 @@ fn exit_status(error: &anyhow::Error) -> u8 {
         if let Some(OutputError::UnsupportedExtension { .. }) = cause.downcast_ref::<OutputError>() {
             return 2;
         }
-        if let Some(RenderError::CropOutsideImage { .. }) = cause.downcast_ref::<RenderError>() {
+        if let Some(RenderError::CropOutsideImage { .. } | RenderError::PixelOutsideImage { .. }) =
+            cause.downcast_ref::<RenderError>()
+        {
             return 2;
         }
         if let Some(error) = cause.downcast_ref::<FarmError>() {
@@ -698,13 +700,9 @@ fn run_explain(args: ExplainArgs) -> anyhow::Result<()> {
     let (world, settings) = (&loaded.world, &loaded.settings);
     let (x, y) = args.pixel;
     if x >= settings.camera.width || y >= settings.camera.height {
-        anyhow::bail!(RenderError::CropOutsideImage {
-            crop: PixelRect {
-                x,
-                y,
-                width: 1,
-                height: 1
-            },
+        anyhow::bail!(RenderError::PixelOutsideImage {
+            x,
+            y,
             image_width: settings.camera.width,
             image_height: settings.camera.height,
         });

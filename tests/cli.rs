@@ -5,26 +5,7 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
-use common::{scenes_dir, scratch_dir};
-
-fn rtx(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rtx"))
-        .args(args)
-        .output()
-        .expect("run rtx")
-}
-
-fn text(output: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    )
-}
-
-fn path_str(path: &Path) -> &str {
-    path.to_str().expect("utf-8 path")
-}
+use common::{output_text as text, path_str, run_rtx as rtx, scenes_dir, scratch_dir};
 
 /// `rtx render SCENE -o OUT` followed by `extra` arguments.
 fn render(scene: &Path, out: &Path, extra: &[&str]) -> Output {

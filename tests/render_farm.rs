@@ -8,26 +8,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use common::{scenes_dir, scratch_dir};
-
-fn rtx(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rtx"))
-        .args(args)
-        .output()
-        .expect("run rtx")
-}
-
-fn text(output: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    )
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
+use common::{output_text as text, path_str as path, run_rtx as rtx, scenes_dir, scratch_dir};
 
 /// Renders tile `k` of `n` of `scene` into `dir`, returning its path.
 fn render_tile(dir: &Path, scene: &Path, k: u32, n: u32, extra: &[&str]) -> PathBuf {

@@ -57,6 +57,15 @@ pub enum RenderError {
         image_width: u32,
         image_height: u32,
     },
+    #[error(
+        "pixel ({x}, {y}) does not fit in the {image_width}x{image_height} image; give X,Y with X below {image_width} and Y below {image_height}"
+    )]
+    PixelOutsideImage {
+        x: u32,
+        y: u32,
+        image_width: u32,
+        image_height: u32,
+    },
 }
 
 /// An upper bound on the rays a render may cast: camera rays, times the

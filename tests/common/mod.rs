@@ -1,7 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 use rtx::film::Framebuffer;
 use rtx::render::{RenderOptions, RenderStats, render};
@@ -39,4 +40,26 @@ pub fn scratch_dir(test: &str) -> PathBuf {
 /// The repository's `scenes/` folder.
 pub fn scenes_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
+
+/// Runs the `rtx` binary with `args` and waits for it.
+pub fn run_rtx(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rtx"))
+        .args(args)
+        .output()
+        .expect("run rtx")
+}
+
+/// A finished command's stdout then stderr, for assertions and messages.
+pub fn output_text(output: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+/// A path as a command-line argument.
+pub fn path_str(path: &Path) -> &str {
+    path.to_str().expect("utf-8 path")
 }
