@@ -17,7 +17,7 @@ use rtx::analysis::diff::{DiffReport, DiffTolerance, diff_images, read_image};
 use rtx::farm::{FarmError, TileIndex, TileSplit, merge_tiles, plan_tiles, read_tile};
 use rtx::output::{OutputError, OutputFormat, write_image_atomically};
 use rtx::provenance::Provenance;
-use rtx::render::{PixelRect, RenderError, RenderOptions, render};
+use rtx::render::{PixelRect, RenderError, RenderOptions};
 use rtx::sampling::SamplerKind;
 use rtx::scene::description::ModeFlag;
 use rtx::scene::diagnostics::{MessageFormat, collapse_repeats, sorted_by_position};
@@ -147,9 +147,55 @@ struct RenderArgs {
     /// rays, the default) or rows (bands of equal height).
     #[arg(long, value_parser = parse_split, default_value = "cost")]
     split: TileSplit,
+    #[command(flatten)]
+    budget: BudgetArgs,
+    /// Also write each pixel's sample count as a grey PNG (black: the
+    /// fewest samples, white: the most, on a log scale).
+    #[arg(long, value_name = "FILE.png")]
+    spp_map: Option<PathBuf>,
+    /// Also write each pixel's estimated standard error as a grey PNG
+    /// (mid-grey: the noise target, or the render's RMS noise; white: twice that or more).
+    #[arg(long, value_name = "FILE.png")]
+    noise_map: Option<PathBuf>,
     /// Print nothing but errors and warnings.
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// Adaptive sampling: a noise target or a time budget.
+#[derive(clap::Args, Clone, Default)]
+struct BudgetArgs {
+    /// Sample each pixel until its estimated standard error (linear units,
+    /// RMS over R, G, B) is at most E.
+    #[arg(
+        long,
+        value_name = "E",
+        conflicts_with = "time_budget",
+        allow_negative_numbers = true
+    )]
+    target_noise: Option<f64>,
+    /// Render passes of doubling samples over the whole image while the next
+    /// one is predicted to end within SECONDS; the image is the last complete pass.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    time_budget: Option<f64>,
+    /// Fewest samples a pixel takes under --target-noise (default 4 per replicate).
+    #[arg(long, value_name = "N")]
+    min_spp: Option<u32>,
+    /// Most samples a pixel takes under --target-noise or --time-budget
+    /// (default 128 per replicate).
+    #[arg(long, value_name = "N")]
+    max_spp: Option<u32>,
+}
+
+impl BudgetArgs {
+    fn request(&self) -> rtx::render::settings::BudgetRequest {
+        rtx::render::settings::BudgetRequest {
+            target_noise: self.target_noise,
+            time_budget_seconds: self.time_budget,
+            min_samples_per_pixel: self.min_spp,
+            max_samples_per_pixel: self.max_spp,
+        }
+    }
 }
 
 /// The scene settings a render, a plan and a watch can override.
@@ -180,6 +226,10 @@ struct OverrideArgs {
     /// Turn off the soft-shadow early exit (15 lit / 40 dark first rays).
     #[arg(long)]
     no_early_exit: bool,
+    /// Split each pixel's samples into R independent sets, for an unbiased
+    /// noise estimate (R must divide the samples per pixel).
+    #[arg(long, value_name = "R")]
+    replicates: Option<u32>,
     /// Override render.seed.
     #[arg(long)]
     seed: Option<u64>,
@@ -200,6 +250,7 @@ impl OverrideArgs {
             samples_per_pixel: self.spp,
             sampler: self.sampler,
             early_exit: self.no_early_exit.then_some(false),
+            replicates: self.replicates,
             seed: self.seed,
             accelerator: self.accel,
         }
@@ -610,8 +661,9 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         OutputFormat::from_path(&args.output)?;
     }
     let overrides = args.overrides.scene_overrides();
-    let loaded = load_scene_file(&args.scene, &overrides)?;
+    let mut loaded = load_scene_file(&args.scene, &overrides)?;
     print_warnings(&loaded);
+    loaded.settings.sampling = loaded.settings.sampling.with_budget(&args.budget.request())?;
     let (world, settings) = (&loaded.world, &loaded.settings);
     let estimate = rtx::render::estimated_rays(world, settings);
     if estimate > ENORMOUS_RENDER_RAYS {
@@ -639,10 +691,25 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         }
         None => args.crop,
     };
-    let options = RenderOptions { threads, crop };
-    let (framebuffer, stats) =
-        render(world, settings, &options, &|| progress.inc(1)).context("render failed")?;
+    let options = RenderOptions {
+        threads,
+        crop,
+        pixel_maps: args.spp_map.is_some() || args.noise_map.is_some(),
+    };
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let rendered = rtx::render::render_image(world, settings, &options, &|| progress.inc(1), &never)
+        .context("render failed")?
+        .expect("a render that nobody cancels finishes");
     progress.finish_and_clear();
+    let (framebuffer, stats) = (&rendered.film, &rendered.stats);
+    if stats.budget.unmet_pixels > 0 {
+        tell!(
+            "rtx: warning: {} pixels ({:.1}%) are still above the noise target at the {} spp cap; raise --max-spp or the target",
+            stats.budget.unmet_pixels,
+            100.0 * stats.budget.unmet_pixels as f64 / (f64::from(stats.width) * f64::from(stats.height)),
+            stats.samples_per_pixel
+        );
+    }
 
     let full_image = PixelRect {
         x: 0,
@@ -650,12 +717,48 @@ fn run_render(args: RenderArgs) -> anyhow::Result<()> {
         width: settings.camera.width,
         height: settings.camera.height,
     };
-    let provenance = Provenance::new(loaded.source_hash, settings)
+    // A time budget's image is the uniform render at the count its passes
+    // reached, and its provenance says so.
+    let reached = match settings.sampling.budget {
+        rtx::render::SampleBudget::TimeBudget { .. } => {
+            let mut reached = settings.clone();
+            reached.sampling.budget = rtx::render::SampleBudget::Fixed;
+            reached.sampling.samples_per_pixel = stats.samples_per_pixel;
+            reached
+        }
+        _ => settings.clone(),
+    };
+    let provenance = Provenance::new(loaded.source_hash, &reached)
         .with_assets_hash(loaded.assets_hash)
         .with_region(crop.unwrap_or(full_image), args.tile.map(|t| (t.index, t.count)));
-    rtx::output::write_film_atomically(&args.output, args.format, &framebuffer, Some(&provenance))?;
+    rtx::output::write_film_atomically(&args.output, args.format, framebuffer, Some(&provenance))?;
     if !args.quiet {
         say!("{}: {stats}", args.output.display());
+    }
+    if let Some(maps) = &rendered.maps {
+        if let Some(path) = &args.spp_map {
+            let (fewest, most) = rtx::output::write_samples_map_atomically(path, maps)?;
+            if !args.quiet {
+                say!(
+                    "{}: samples per pixel, black {fewest} to white {most} (log scale)",
+                    path.display()
+                );
+            }
+        }
+        if let Some(path) = &args.noise_map {
+            let scale = match settings.sampling.budget {
+                rtx::render::SampleBudget::TargetNoise { noise, .. } => noise,
+                _ => stats.noise.rms(),
+            };
+            rtx::output::write_noise_map_atomically(path, maps, scale)?;
+            if !args.quiet {
+                say!(
+                    "{}: standard error per pixel, mid-grey {scale:.3e}, white {:.3e} or more",
+                    path.display(),
+                    2.0 * scale
+                );
+            }
+        }
     }
     Ok(())
 }

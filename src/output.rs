@@ -197,6 +197,58 @@ pub fn write_image_atomically(
     write_encoded(path, format, width, height, rgb, provenance)
 }
 
+/// Writes the samples each pixel took as a grey image: black for the
+/// fewest in the map, white for the most, log-scaled between (passes
+/// double the count). Returns the fewest and the most.
+pub fn write_samples_map_atomically(
+    path: &Path,
+    maps: &crate::render::PixelMaps,
+) -> Result<(u32, u32), OutputError> {
+    let fewest = maps.samples.iter().copied().min().unwrap_or(1).max(1);
+    let most = maps.samples.iter().copied().max().unwrap_or(1).max(1);
+    let range = (f64::from(most) / f64::from(fewest)).log2();
+    let grey: Vec<u8> = maps
+        .samples
+        .iter()
+        .map(|&n| {
+            if range > 0.0 {
+                let level = (f64::from(n.max(1)) / f64::from(fewest)).log2() / range;
+                (level.clamp(0.0, 1.0) * 255.0).round() as u8
+            } else {
+                255
+            }
+        })
+        .collect();
+    write_grey_atomically(path, maps.width, maps.height, &grey)?;
+    Ok((fewest, most))
+}
+
+/// Writes each pixel's estimated standard error as a grey image: linear in
+/// the error, mid-grey at `scale`, white at twice `scale` or more.
+pub fn write_noise_map_atomically(
+    path: &Path,
+    maps: &crate::render::PixelMaps,
+    scale: f64,
+) -> Result<(), OutputError> {
+    let grey: Vec<u8> = maps
+        .standard_error
+        .iter()
+        .map(|&error| {
+            if scale > 0.0 {
+                ((f64::from(error) / (2.0 * scale)).clamp(0.0, 1.0) * 255.0).round() as u8
+            } else {
+                0
+            }
+        })
+        .collect();
+    write_grey_atomically(path, maps.width, maps.height, &grey)
+}
+
+fn write_grey_atomically(path: &Path, width: u32, height: u32, grey: &[u8]) -> Result<(), OutputError> {
+    let rgb: Vec<u8> = grey.iter().flat_map(|&g| [g, g, g]).collect();
+    write_image_atomically(path, width, height, &rgb, None)
+}
+
 /// Encodes 8-bit sRGB pixels as `format` (PNG or BMP) and writes them.
 fn write_encoded(
     path: &Path,

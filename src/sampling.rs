@@ -105,6 +105,74 @@ pub fn pixel_sample(kind: SamplerKind, key: &SampleKey, count: u32) -> DVec2 {
     }
 }
 
+/// Which replicate a pixel sample belongs to, and its index inside it.
+///
+/// A pixel's samples can be split into `replicates` independently
+/// randomised sets of equal size (see `docs/convergence.md`): sample
+/// `s` is point `s / replicates` of replicate `s % replicates`. The
+/// replicates interleave, so the first `k * replicates` samples are the
+/// first `k` points of every replicate — what adaptive sampling adds pass
+/// by pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReplicateSample {
+    pub replicate: u32,
+    pub index: u32,
+}
+
+impl ReplicateSample {
+    pub fn of_sample(sample: u32, replicates: u32) -> ReplicateSample {
+        ReplicateSample {
+            replicate: sample % replicates,
+            index: sample / replicates,
+        }
+    }
+
+    /// The pixel sample number (the [`SampleKey::sample`]) of this point.
+    pub fn sample(self, replicates: u32) -> u32 {
+        self.index * replicates + self.replicate
+    }
+}
+
+/// The position inside its pixel of `key.sample` when the pixel's samples
+/// are `replicates` (two or more) independent sets of `replicate_size`
+/// points each. Every replicate has its own scramble (Sobol) or its own
+/// column shuffle and jitter (stratified), so the replicate means are
+/// independent and identically distributed: their spread estimates the
+/// error of the pixel without bias.
+///
+/// The Sobol replicates are plain prefixes of their scrambled sequences,
+/// so a replicate of `2^k` points extended to `2^(k+1)` keeps its first
+/// points and every prefix of a power-of-two size is a (0,m,2)-net: the
+/// adaptive passes only ever add points that keep the pattern.
+pub fn replicate_pixel_sample(
+    kind: SamplerKind,
+    key: &SampleKey,
+    replicates: u32,
+    replicate_size: u32,
+) -> DVec2 {
+    let point = ReplicateSample::of_sample(key.sample, replicates);
+    // Sample numbers from u32::MAX down name the per-replicate seeds; real
+    // samples stay far below (at most 4096 per pixel, or the adaptive cap).
+    let replicate_seed = key.with_sample(u32::MAX - point.replicate).hash(0);
+    match kind {
+        SamplerKind::Sobol => sobol_owen_2d(point.index, replicate_seed as u32),
+        SamplerKind::Stratified => {
+            let jitter = DVec2::new(key.uniform(0), key.uniform(1));
+            let side = integer_sqrt(replicate_size);
+            if side * side == replicate_size {
+                let cell = DVec2::new(f64::from(point.index % side), f64::from(point.index / side));
+                (cell + jitter) / f64::from(side)
+            } else {
+                let column = permute(point.index, replicate_size, replicate_seed as u32);
+                DVec2::new(
+                    (f64::from(column) + jitter.x) / f64::from(replicate_size),
+                    (f64::from(point.index) + jitter.y) / f64::from(replicate_size),
+                )
+            }
+        }
+    }
+}
+
 /// One jittered sample in cell `sample` of a k x k grid when `count = k^2`,
 /// otherwise N-rooks: row `sample`, column given by a shuffle of the rows.
 pub fn stratified_sample(key: &SampleKey, count: u32) -> DVec2 {
@@ -329,6 +397,58 @@ mod tests {
             .map(|s| pixel_sample(SamplerKind::Sobol, &key(s), 16))
             .collect();
         assert_is_zero_m_two_net(&points);
+    }
+
+    #[test]
+    fn every_sobol_replicate_prefix_is_a_net_of_its_own() {
+        let replicates = 8;
+        for m in [2u32, 3, 5] {
+            for replicate in 0..replicates {
+                let points: Vec<DVec2> = (0..1u32 << m)
+                    .map(|index| {
+                        let sample = ReplicateSample { replicate, index }.sample(replicates);
+                        replicate_pixel_sample(SamplerKind::Sobol, &key(sample), replicates, 1 << m)
+                    })
+                    .collect();
+                assert_is_zero_m_two_net(&points);
+            }
+        }
+    }
+
+    #[test]
+    fn stratified_replicates_each_fill_every_stratum() {
+        let (replicates, size) = (4u32, 9u32);
+        for replicate in 0..replicates {
+            let mut cells = [0u32; 9];
+            for index in 0..size {
+                let sample = ReplicateSample { replicate, index }.sample(replicates);
+                let p = replicate_pixel_sample(SamplerKind::Stratified, &key(sample), replicates, size);
+                cells[(p.y * 3.0) as usize * 3 + (p.x * 3.0) as usize] += 1;
+            }
+            assert_eq!(cells, [1; 9], "replicate {replicate}");
+        }
+    }
+
+    #[test]
+    fn replicates_are_scrambled_independently() {
+        let first = replicate_pixel_sample(SamplerKind::Sobol, &key(0), 4, 4);
+        let second = replicate_pixel_sample(SamplerKind::Sobol, &key(1), 4, 4);
+        assert_ne!(first, second);
+        assert_eq!(
+            ReplicateSample::of_sample(13, 4),
+            ReplicateSample {
+                replicate: 1,
+                index: 3
+            }
+        );
+        assert_eq!(
+            ReplicateSample {
+                replicate: 1,
+                index: 3
+            }
+            .sample(4),
+            13
+        );
     }
 
     #[test]

@@ -229,7 +229,7 @@ fn spp_sampler_and_crop_flags_reach_the_render() {
     );
     assert!(output.status.success(), "{}", text(&output));
     assert!(
-        text(&output).contains("4 spp, noise (RMS standard error, from sample variance)"),
+        text(&output).contains("4 spp, noise (RMS standard error, from sample variance: an upper bound)"),
         "{}",
         text(&output)
     );

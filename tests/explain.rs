@@ -26,6 +26,7 @@ fn rendered_pixel(
             width: 1,
             height: 1,
         }),
+        ..RenderOptions::default()
     };
     let (film, _) = render(&loaded.world, &loaded.settings, &options, &|| {}).expect("render");
     let pixel = film.pixels[0];

@@ -37,6 +37,7 @@ fn supersampled_soft_shadows_are_identical_for_any_thread_count_and_crop() {
         let options = RenderOptions {
             threads: Some(2),
             crop: Some(crop),
+            ..RenderOptions::default()
         };
         let (part, _) = render(&scene.world, &scene.settings, &options, &|| {}).expect("render crop");
         for y in 0..crop.height {
@@ -62,6 +63,7 @@ fn crop_outside_the_image_is_an_error() {
             width: 10,
             height: 4,
         }),
+        ..RenderOptions::default()
     };
     assert!(render(&scene.world, &scene.settings, &options, &|| {}).is_err());
 }

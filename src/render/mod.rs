@@ -13,16 +13,19 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+mod adaptive;
 pub mod settings;
 pub mod stats;
 
-pub use settings::{RenderMode, RenderSettings, SamplingSettings};
-pub use stats::{MeshMemory, NoiseEstimate, RenderStats, TextureMemory};
+pub use settings::{
+    MAX_REPLICATES, MIN_ADAPTIVE_REPLICATES, RenderMode, RenderSettings, SampleBudget, SamplingSettings,
+};
+pub use stats::{BudgetOutcome, MeshMemory, NoiseEstimate, RenderStats, TextureMemory};
 
 use crate::color::Color;
 use crate::film::Framebuffer;
 use crate::integrator::{NoObserver, RayCounts, TraceObserver, TraceScratch, trace_camera_ray_observed};
-use crate::sampling::{SampleKey, pixel_sample};
+use crate::sampling::{ReplicateSample, SampleKey, pixel_sample, replicate_pixel_sample};
 use crate::world::World;
 
 /// A rectangle of pixels of the full image.
@@ -42,6 +45,8 @@ pub struct RenderOptions {
     /// Render only this part of the image; its pixels equal the same pixels
     /// of the full render.
     pub crop: Option<PixelRect>,
+    /// Keep each pixel's sample count and error estimate ([`PixelMaps`]).
+    pub pixel_maps: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -95,8 +100,9 @@ pub fn render(
     on_row_done: &(dyn Fn() + Sync),
 ) -> Result<(Framebuffer, RenderStats), RenderError> {
     let never = AtomicBool::new(false);
-    let rendered = render_unless_cancelled(world, settings, options, on_row_done, &never)?;
-    Ok(rendered.expect("a render that nobody cancels finishes"))
+    let rendered = render_image(world, settings, options, on_row_done, &never)?;
+    let rendered = rendered.expect("a render that nobody cancels finishes");
+    Ok((rendered.film, rendered.stats))
 }
 
 /// [`render`], stopping early once `cancel` is set (checked once per row,
@@ -109,6 +115,38 @@ pub fn render_unless_cancelled(
     on_row_done: &(dyn Fn() + Sync),
     cancel: &AtomicBool,
 ) -> Result<Option<(Framebuffer, RenderStats)>, RenderError> {
+    let rendered = render_image(world, settings, options, on_row_done, cancel)?;
+    Ok(rendered.map(|rendered| (rendered.film, rendered.stats)))
+}
+
+/// A finished render: the image, what it cost and, when asked for, its
+/// per-pixel sample counts and error estimates.
+#[derive(Clone, Debug)]
+pub struct Rendered {
+    pub film: Framebuffer,
+    pub stats: RenderStats,
+    pub maps: Option<PixelMaps>,
+}
+
+/// Per-pixel samples taken and estimated standard error (RMS over the
+/// channels, linear units), row by row over the rendered area.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PixelMaps {
+    pub width: u32,
+    pub height: u32,
+    pub samples: Vec<u32>,
+    pub standard_error: Vec<f32>,
+}
+
+/// The render behind [`render`] and [`render_unless_cancelled`], with the
+/// pixel maps when `options.pixel_maps` asks for them.
+pub fn render_image(
+    world: &World,
+    settings: &RenderSettings,
+    options: &RenderOptions,
+    on_row_done: &(dyn Fn() + Sync),
+    cancel: &AtomicBool,
+) -> Result<Option<Rendered>, RenderError> {
     let (image_width, image_height) = (settings.camera.width, settings.camera.height);
     let area = options.crop.unwrap_or(PixelRect {
         x: 0,
@@ -141,42 +179,46 @@ pub fn render_unless_cancelled(
             threads,
             message: error.to_string(),
         })?;
-    let mut pixels = vec![Color::ZERO; area.width as usize * area.height as usize];
     let started = Instant::now();
-    let rows: Vec<RowStats> = pool.install(|| {
-        pixels
-            .par_chunks_mut(area.width as usize)
-            .enumerate()
-            .map_init(TraceScratch::default, |scratch, (row, row_pixels)| {
-                let y = area.y + row as u32;
-                let mut stats = RowStats::default();
-                if cancel.load(Ordering::Relaxed) {
-                    return stats;
-                }
-                for (column, pixel) in row_pixels.iter_mut().enumerate() {
-                    let x = area.x + column as u32;
-                    *pixel = render_pixel(world, settings, x, y, scratch, &mut stats);
-                }
-                on_row_done();
-                stats
-            })
-            .collect()
-    });
-    if cancel.load(Ordering::Relaxed) {
+    let pass = match settings.sampling.budget {
+        SampleBudget::TimeBudget { seconds } => pool.install(|| {
+            adaptive::render_passes_within(
+                world,
+                settings,
+                area,
+                seconds,
+                options.pixel_maps,
+                on_row_done,
+                cancel,
+            )
+        }),
+        SampleBudget::Fixed | SampleBudget::TargetNoise { .. } => pool
+            .install(|| render_every_pixel(world, settings, area, options.pixel_maps, on_row_done, cancel)),
+    };
+    let Some(pass) = pass else {
         return Ok(None);
-    }
+    };
     let seconds = started.elapsed().as_secs_f64();
     let mut counts = RayCounts::default();
-    let mut squared_error_sum = 0.0;
-    for row in &rows {
+    let (mut squared_error_sum, mut samples, mut unmet_pixels) = (0.0, 0u64, 0u64);
+    for row in &pass.rows {
         counts += row.counts;
         squared_error_sum += row.squared_standard_error;
+        samples += row.samples;
+        unmet_pixels += row.unmet_pixels;
     }
-    let samples_per_pixel = settings.sampling.samples_per_pixel;
-    let rms = (squared_error_sum / (3.0 * pixels.len() as f64)).sqrt();
-    let noise = if samples_per_pixel > 1 {
+    let pixel_count = pass.pixels.len() as f64;
+    let rms = (squared_error_sum / (3.0 * pixel_count)).sqrt();
+    let sampling = &settings.sampling;
+    let samples_per_pixel = pass.samples_per_pixel.unwrap_or(sampling.samples_per_pixel);
+    let noise = if sampling.replicates > 1 {
+        NoiseEstimate::Replicates {
+            rms,
+            replicates: sampling.replicates,
+        }
+    } else if samples_per_pixel > 1 {
         NoiseEstimate::SampleVariance(rms)
-    } else if settings.mode.shadow && settings.sampling.soft_shadow_rays.is_some() {
+    } else if settings.mode.shadow && sampling.soft_shadow_rays.is_some() {
         NoiseEstimate::ShadowRayVariance(rms)
     } else {
         NoiseEstimate::Deterministic
@@ -189,6 +231,12 @@ pub fn render_unless_cancelled(
         width: area.width,
         height: area.height,
         noise,
+        budget: BudgetOutcome {
+            budget: sampling.budget,
+            mean_samples_per_pixel: samples as f64 / pixel_count,
+            unmet_pixels,
+            passes: pass.passes,
+        },
         textures: TextureMemory {
             count: world.images.len(),
             bytes: world.texture_memory_bytes(),
@@ -206,14 +254,92 @@ pub fn render_unless_cancelled(
             build_seconds: world.shared.meshes.iter().map(|m| m.build_seconds).sum(),
         },
     };
-    Ok(Some((
-        Framebuffer {
+    let maps = if options.pixel_maps {
+        Some(pass.maps.unwrap_or_else(|| PixelMaps {
             width: area.width,
             height: area.height,
-            pixels,
+            samples: vec![samples_per_pixel; pass.pixels.len()],
+            standard_error: vec![0.0; pass.pixels.len()],
+        }))
+    } else {
+        None
+    };
+    Ok(Some(Rendered {
+        film: Framebuffer {
+            width: area.width,
+            height: area.height,
+            pixels: pass.pixels,
         },
         stats,
-    )))
+        maps,
+    }))
+}
+
+/// What the pixel loop hands back: the pixels, per-row statistics in row
+/// order, the maps when asked for, and for progressive passes the passes
+/// done and the samples per pixel they reached.
+pub(crate) struct PassResult {
+    pub pixels: Vec<Color>,
+    pub rows: Vec<RowStats>,
+    pub maps: Option<PixelMaps>,
+    pub passes: Option<u32>,
+    pub samples_per_pixel: Option<u32>,
+}
+
+/// Every pixel of `area` computed to completion on its own (a fixed count
+/// or a noise target: both depend on the pixel's samples alone), in
+/// parallel rows.
+fn render_every_pixel(
+    world: &World,
+    settings: &RenderSettings,
+    area: PixelRect,
+    keep_maps: bool,
+    on_row_done: &(dyn Fn() + Sync),
+    cancel: &AtomicBool,
+) -> Option<PassResult> {
+    let width = area.width as usize;
+    let mut pixels = vec![Color::ZERO; width * area.height as usize];
+    let rows: Vec<(RowStats, Vec<(u32, f32)>)> = pixels
+        .par_chunks_mut(width)
+        .enumerate()
+        .map_init(TraceScratch::default, |scratch, (row, row_pixels)| {
+            let y = area.y + row as u32;
+            let mut stats = RowStats::default();
+            let mut row_maps = Vec::new();
+            if cancel.load(Ordering::Relaxed) {
+                return (stats, row_maps);
+            }
+            if keep_maps {
+                row_maps.reserve_exact(width);
+            }
+            for (column, pixel) in row_pixels.iter_mut().enumerate() {
+                let x = area.x + column as u32;
+                let estimate = estimate_pixel(world, settings, x, y, scratch, &mut stats, &mut NoObserver);
+                *pixel = estimate.color;
+                if keep_maps {
+                    row_maps.push((estimate.samples, estimate.standard_error() as f32));
+                }
+            }
+            on_row_done();
+            (stats, row_maps)
+        })
+        .collect();
+    if cancel.load(Ordering::Relaxed) {
+        return None;
+    }
+    let maps = keep_maps.then(|| PixelMaps {
+        width: area.width,
+        height: area.height,
+        samples: rows.iter().flat_map(|(_, m)| m.iter().map(|p| p.0)).collect(),
+        standard_error: rows.iter().flat_map(|(_, m)| m.iter().map(|p| p.1)).collect(),
+    });
+    Some(PassResult {
+        pixels,
+        rows: rows.into_iter().map(|(stats, _)| stats).collect(),
+        maps,
+        passes: None,
+        samples_per_pixel: None,
+    })
 }
 
 /// What one row contributes to the render statistics.
@@ -222,12 +348,34 @@ pub struct RowStats {
     pub counts: RayCounts,
     /// Sum over the row's pixels and channels of the squared standard error.
     pub squared_standard_error: f64,
+    /// Camera samples taken, over the row's pixels.
+    pub samples: u64,
+    /// Pixels that reached the most samples allowed without meeting a
+    /// noise target.
+    pub unmet_pixels: u64,
 }
 
-/// One pixel: the box-filtered mean of its samples, with its sample
-/// variance (or, for a single sample, its soft-shadow variance) folded into
-/// `stats`. A non-finite sample is counted and taken as
-/// black.
+/// One finished pixel: its colour, the estimated variance of that colour
+/// (per channel) and the samples it took.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelEstimate {
+    pub color: Color,
+    pub variance: Color,
+    pub samples: u32,
+}
+
+impl PixelEstimate {
+    /// The estimated standard error, RMS over the channels (the unit of
+    /// `--target-noise`).
+    pub fn standard_error(&self) -> f64 {
+        (self.variance.element_sum() / 3.0).max(0.0).sqrt()
+    }
+}
+
+/// One pixel: the box-filtered mean of its samples, with its estimated
+/// variance folded into `stats` (from its replicates, from its samples
+/// taken as independent, or at one sample from its soft shadows). A
+/// non-finite sample is counted and taken as black.
 pub fn render_pixel(
     world: &World,
     settings: &RenderSettings,
@@ -251,10 +399,123 @@ pub fn render_pixel_observed<O: TraceObserver>(
     stats: &mut RowStats,
     observer: &mut O,
 ) -> Color {
+    estimate_pixel(world, settings, x, y, scratch, stats, observer).color
+}
+
+/// The pixel at `(x, y)` as the settings' budget asks for it, with its
+/// estimate folded into `stats`.
+pub fn estimate_pixel<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+    observer: &mut O,
+) -> PixelEstimate {
+    let estimate = match settings.sampling.budget {
+        SampleBudget::TargetNoise {
+            noise,
+            min_samples_per_pixel,
+        } => adaptive::pixel_to_target_noise(
+            world,
+            settings,
+            (x, y),
+            noise,
+            min_samples_per_pixel,
+            scratch,
+            stats,
+            observer,
+        ),
+        // A time budget renders whole passes; a single pixel of it is the
+        // pixel of the uniform render the passes reached.
+        SampleBudget::Fixed | SampleBudget::TimeBudget { .. } if settings.sampling.replicates > 1 => {
+            let mut storage = [Color::ZERO; MAX_REPLICATES as usize];
+            let mut replicates = ReplicateSums {
+                sums: &mut storage[..settings.sampling.replicates as usize],
+                size: 0,
+            };
+            let size = (settings.sampling.samples_per_pixel / settings.sampling.replicates).max(1);
+            let spacing = differential_spacing(settings.sampling.samples_per_pixel);
+            replicates.extend(world, settings, (x, y), size, spacing, scratch, stats, observer);
+            replicates.estimate()
+        }
+        SampleBudget::Fixed | SampleBudget::TimeBudget { .. } => {
+            single_set_pixel(world, settings, x, y, scratch, stats, observer)
+        }
+    };
+    stats.squared_standard_error += estimate.variance.element_sum();
+    stats.samples += u64::from(estimate.samples);
+    estimate
+}
+
+/// Each of n samples covers about 1/sqrt(n) of the pixel's width (pbrt's
+/// scaling, with the same floor of 1/8): the spacing of the ray
+/// differentials that size texture footprints.
+fn differential_spacing(samples_per_pixel: u32) -> f64 {
+    (1.0 / f64::from(samples_per_pixel.max(1)).sqrt()).max(0.125)
+}
+
+/// One camera sample of pixel `(x, y)` at `offset` inside it: the colour
+/// its ray brings back, with a non-finite colour counted and taken as
+/// black.
+#[allow(clippy::too_many_arguments)]
+fn trace_pixel_sample<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    key: &SampleKey,
+    offset: glam::DVec2,
+    spacing: f64,
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+    observer: &mut O,
+) -> Color {
+    let (film_x, film_y) = (f64::from(key.x) + offset.x, f64::from(key.y) + offset.y);
+    if O::ACTIVE {
+        observer.sample_started(key.sample, (film_x, film_y));
+    }
+    let (ray, differential) = if world.needs_footprints {
+        let (ray, differential) = settings
+            .camera
+            .primary_ray_with_differential(film_x, film_y, spacing);
+        (ray, Some(differential))
+    } else {
+        (settings.camera.primary_ray(film_x, film_y), None)
+    };
+    let mut color = trace_camera_ray_observed(
+        world,
+        settings,
+        ray,
+        differential,
+        key,
+        scratch,
+        &mut stats.counts,
+        observer,
+    );
+    if !color.is_finite() {
+        stats.counts.non_finite_samples += 1;
+        color = Color::ZERO;
+    }
+    if O::ACTIVE {
+        observer.sample_finished(color);
+    }
+    color
+}
+
+/// A pixel from one stratified (or Sobol) set of samples, the report's
+/// way. Its variance treats the samples as independent, an upper bound for
+/// a stratified set; at one sample it is the soft shadows' variance.
+fn single_set_pixel<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+    observer: &mut O,
+) -> PixelEstimate {
     let count = settings.sampling.samples_per_pixel.max(1);
-    // Each of n samples covers about 1/sqrt(n) of the pixel's width (pbrt's
-    // scaling, with the same floor of 1/8).
-    let differential_spacing = (1.0 / f64::from(count).sqrt()).max(0.125);
+    let spacing = differential_spacing(count);
     let mut mean = Color::ZERO;
     let mut squared_deviations = Color::ZERO;
     for sample in 0..count {
@@ -265,48 +526,101 @@ pub fn render_pixel_observed<O: TraceObserver>(
             sample,
         };
         let offset = pixel_sample(settings.sampling.sampler, &key, count);
-        let (film_x, film_y) = (f64::from(x) + offset.x, f64::from(y) + offset.y);
-        if O::ACTIVE {
-            observer.sample_started(sample, (film_x, film_y));
-        }
-        let (ray, differential) = if world.needs_footprints {
-            let (ray, differential) =
-                settings
-                    .camera
-                    .primary_ray_with_differential(film_x, film_y, differential_spacing);
-            (ray, Some(differential))
-        } else {
-            (settings.camera.primary_ray(film_x, film_y), None)
-        };
-        let mut color = trace_camera_ray_observed(
-            world,
-            settings,
-            ray,
-            differential,
-            &key,
-            scratch,
-            &mut stats.counts,
-            observer,
-        );
-        if !color.is_finite() {
-            stats.counts.non_finite_samples += 1;
-            color = Color::ZERO;
-        }
-        if O::ACTIVE {
-            observer.sample_finished(color);
-        }
+        let color = trace_pixel_sample(world, settings, &key, offset, spacing, scratch, stats, observer);
         // Welford's running mean and sum of squared deviations.
         let n = f64::from(sample + 1);
         let delta = color - mean;
         mean += delta / n;
         squared_deviations += delta * (color - mean);
     }
-    if count > 1 {
+    let variance = if count > 1 {
         let n = f64::from(count);
-        let variance_of_mean = squared_deviations / ((n - 1.0) * n);
-        stats.squared_standard_error += variance_of_mean.element_sum();
+        squared_deviations / ((n - 1.0) * n)
     } else {
-        stats.squared_standard_error += scratch.shadow_variance.element_sum();
+        scratch.shadow_variance
+    };
+    PixelEstimate {
+        color: mean,
+        variance,
+        samples: count,
     }
-    mean
+}
+
+/// The running sums of a pixel's replicates: each replicate's sum of
+/// sample colours (one slot per replicate, borrowed, so a progressive
+/// render can keep every pixel's sums in one flat buffer), all replicates
+/// holding `size` points.
+#[derive(Debug)]
+pub(crate) struct ReplicateSums<'a> {
+    pub(crate) sums: &'a mut [Color],
+    pub(crate) size: u32,
+}
+
+impl ReplicateSums<'_> {
+    /// Adds points `self.size .. new_size` to every replicate, in sample
+    /// order (so any way of reaching a size gives the same sums, bit for
+    /// bit).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn extend<O: TraceObserver>(
+        &mut self,
+        world: &World,
+        settings: &RenderSettings,
+        (x, y): (u32, u32),
+        new_size: u32,
+        spacing: f64,
+        scratch: &mut TraceScratch,
+        stats: &mut RowStats,
+        observer: &mut O,
+    ) {
+        let replicates = self.sums.len() as u32;
+        for index in self.size..new_size {
+            for replicate in 0..replicates {
+                let key = SampleKey {
+                    seed: settings.seed,
+                    x,
+                    y,
+                    sample: ReplicateSample { replicate, index }.sample(replicates),
+                };
+                // At one sample per pixel every replicate is the centre
+                // sample with soft-shadow rays of its own.
+                let offset = if settings.sampling.samples_per_pixel == 1 {
+                    glam::DVec2::splat(0.5)
+                } else {
+                    replicate_pixel_sample(settings.sampling.sampler, &key, replicates, new_size.max(1))
+                };
+                let color =
+                    trace_pixel_sample(world, settings, &key, offset, spacing, scratch, stats, observer);
+                self.sums[replicate as usize] += color;
+            }
+        }
+        self.size = self.size.max(new_size);
+    }
+
+    /// The pixel (the mean of all points) and the variance of that mean
+    /// estimated from the spread of the replicate means, which are
+    /// independent and identically distributed.
+    pub(crate) fn estimate(&self) -> PixelEstimate {
+        let replicates = self.sums.len() as u32;
+        let samples = self.size * replicates;
+        if samples == 0 || replicates < 2 {
+            return PixelEstimate {
+                color: Color::ZERO,
+                variance: Color::ZERO,
+                samples: 0,
+            };
+        }
+        let total = self.sums.iter().fold(Color::ZERO, |sum, &s| sum + s);
+        let mean = total / f64::from(samples);
+        let size = f64::from(self.size);
+        let squared_spread = self.sums.iter().fold(Color::ZERO, |sum, &s| {
+            let deviation = s / size - mean;
+            sum + deviation * deviation
+        });
+        let r = f64::from(replicates);
+        PixelEstimate {
+            color: mean,
+            variance: squared_spread / (r * (r - 1.0)),
+            samples,
+        }
+    }
 }

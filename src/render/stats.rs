@@ -6,6 +6,7 @@ use std::fmt;
 
 use crate::accel::AcceleratorSummary;
 use crate::integrator::RayCounts;
+use crate::render::SampleBudget;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderStats {
@@ -18,6 +19,8 @@ pub struct RenderStats {
     pub height: u32,
     /// The render's estimate of its own noise.
     pub noise: NoiseEstimate,
+    /// How the samples were budgeted, and what that came to.
+    pub budget: BudgetOutcome,
     /// Decoded textures the world holds: how many, and their bytes.
     pub textures: TextureMemory,
     /// The accelerator the world's ray queries use, built at load.
@@ -38,6 +41,18 @@ pub struct MeshMemory {
     pub build_seconds: f64,
 }
 
+/// What a sample budget came to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BudgetOutcome {
+    pub budget: SampleBudget,
+    /// Camera samples per pixel, averaged over the rendered area.
+    pub mean_samples_per_pixel: f64,
+    /// Pixels that reached the most samples allowed above the noise target.
+    pub unmet_pixels: u64,
+    /// Passes a time budget completed.
+    pub passes: Option<u32>,
+}
+
 /// Decoded texture memory of a world.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TextureMemory {
@@ -50,11 +65,17 @@ pub struct TextureMemory {
 /// error, in linear units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum NoiseEstimate {
+    /// From the spread of each pixel's independent replicate means:
+    /// unbiased for the variance of the pixel (`docs/convergence.md`
+    /// measures it against the true error).
+    Replicates { rms: f64, replicates: u32 },
     /// From the spread of each pixel's samples (two or more per pixel):
-    /// sample standard deviation / sqrt(spp).
+    /// sample standard deviation / sqrt(spp). Stratified samples are not
+    /// independent, so this is an upper bound.
     SampleVariance(f64),
     /// One sample per pixel with soft shadows: from the binomial variance
-    /// of each soft-shadow estimate, propagated to the pixel.
+    /// of each soft-shadow estimate, propagated to the pixel: an upper
+    /// bound (the disc points are stratified), and 0 after an early exit.
     ShadowRayVariance(f64),
     /// One sample per pixel and no soft shadows: nothing is random, the
     /// image has no noise (aliasing is error, not noise).
@@ -65,7 +86,9 @@ impl NoiseEstimate {
     /// The RMS standard error (0 when deterministic).
     pub fn rms(&self) -> f64 {
         match self {
-            NoiseEstimate::SampleVariance(rms) | NoiseEstimate::ShadowRayVariance(rms) => *rms,
+            NoiseEstimate::Replicates { rms, .. }
+            | NoiseEstimate::SampleVariance(rms)
+            | NoiseEstimate::ShadowRayVariance(rms) => *rms,
             NoiseEstimate::Deterministic => 0.0,
         }
     }
@@ -101,17 +124,46 @@ impl fmt::Display for RenderStats {
             self.threads,
             if self.threads == 1 { "" } else { "s" },
         )?;
+        match self.budget.budget {
+            SampleBudget::Fixed => write!(f, "; {} spp", self.samples_per_pixel)?,
+            SampleBudget::TargetNoise {
+                noise,
+                min_samples_per_pixel,
+            } => {
+                write!(
+                    f,
+                    "; adaptive to noise {noise}: {min_samples_per_pixel}-{} spp, mean {:.1}",
+                    self.samples_per_pixel, self.budget.mean_samples_per_pixel
+                )?;
+                if self.budget.unmet_pixels > 0 {
+                    write!(
+                        f,
+                        ", {} pixels above the target at the {} spp cap",
+                        self.budget.unmet_pixels, self.samples_per_pixel
+                    )?;
+                }
+            }
+            SampleBudget::TimeBudget { seconds } => write!(
+                f,
+                "; time budget {seconds} s: {} passes, {} spp",
+                self.budget.passes.unwrap_or(0),
+                self.samples_per_pixel
+            )?,
+        }
         match self.noise {
+            NoiseEstimate::Replicates { rms, replicates } => write!(
+                f,
+                ", noise (RMS standard error, from {replicates} replicates) {rms:.5}"
+            )?,
             NoiseEstimate::SampleVariance(noise) => write!(
                 f,
-                "; {} spp, noise (RMS standard error, from sample variance) {noise:.5}",
-                self.samples_per_pixel
+                ", noise (RMS standard error, from sample variance: an upper bound) {noise:.5}"
             )?,
             NoiseEstimate::ShadowRayVariance(noise) => write!(
                 f,
-                "; 1 spp, noise (RMS standard error, from shadow-ray variance) {noise:.5}"
+                ", noise (RMS standard error, from shadow-ray variance: an upper bound) {noise:.5}"
             )?,
-            NoiseEstimate::Deterministic => f.write_str("; 1 spp, noise 0 (nothing sampled at random)")?,
+            NoiseEstimate::Deterministic => f.write_str(", noise 0 (nothing sampled at random)")?,
         }
         if self.meshes.meshes > 0 {
             write!(

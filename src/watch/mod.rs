@@ -75,7 +75,7 @@ pub enum WatchError {
 
 enum Message {
     Changed(PathBuf),
-    Rendered(Result<Option<(Framebuffer, RenderStats)>, RenderError>),
+    Rendered(Box<Result<Option<(Framebuffer, RenderStats)>, RenderError>>),
 }
 
 /// Watches and renders until the process is stopped (or watching fails).
@@ -161,12 +161,12 @@ pub fn watch(options: &WatchOptions, report: &mut dyn FnMut(WatchEvent)) -> Resu
                     (loaded.clone(), settings.clone(), cancel.clone(), sender.clone());
                 let render_options = RenderOptions {
                     threads: options.threads,
-                    crop: None,
+                    ..RenderOptions::default()
                 };
                 std::thread::spawn(move || {
                     let result =
                         render_unless_cancelled(&loaded.world, &settings, &render_options, &|| {}, &cancel);
-                    let _ = sender.send(Message::Rendered(result));
+                    let _ = sender.send(Message::Rendered(Box::new(result)));
                 })
             };
             let result = loop {
@@ -176,7 +176,7 @@ pub fn watch(options: &WatchOptions, report: &mut dyn FnMut(WatchEvent)) -> Resu
                         stale = true;
                     }
                     Ok(Message::Changed(_)) => {}
-                    Ok(Message::Rendered(result)) => break result,
+                    Ok(Message::Rendered(result)) => break *result,
                     // The watcher holds a sender, so this does not happen.
                     Err(_) => return Ok(()),
                 }

@@ -19,7 +19,10 @@
 //! early exit off: edges then contribute no error and the sweep isolates the
 //! shadow estimator.
 
+mod estimator;
 mod report;
+
+pub use estimator::{EstimatorCheck, check_noise_estimate};
 
 use super::metrics::{ErrorMetrics, compare, mean_signed_difference};
 use crate::film::Framebuffer;
@@ -148,7 +151,7 @@ impl Sweep<'_> {
     fn render_once(&mut self, settings: &RenderSettings) -> Result<(Framebuffer, RenderStats), RenderError> {
         let options = RenderOptions {
             threads: self.options.threads,
-            crop: None,
+            ..RenderOptions::default()
         };
         let result = render(self.world, settings, &options, &|| {})?;
         self.threads = result.1.threads;
@@ -261,6 +264,7 @@ pub fn run_convergence(
         sampler: SamplerKind::Stratified,
         soft_shadow_rays: own.soft_shadow_rays.map(|n| n.min(REFERENCE_SHADOW_RAYS_CAP)),
         early_exit: false,
+        ..SamplingSettings::default()
     };
     let (aa_reference, info) = sweep.reference(settings, "anti-aliasing", aa_reference_sampling)?;
     references.push(info);

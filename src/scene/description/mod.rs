@@ -185,6 +185,9 @@ pub struct RenderDescription {
     /// The report's soft-shadow early exit: stop after 15 unoccluded or 40
     /// occluded first rays.
     pub early_exit: bool,
+    /// Independent sample sets per pixel, for an unbiased noise estimate
+    /// (1: one stratified set, the report's).
+    pub replicates: u32,
 }
 
 impl Default for RenderDescription {
@@ -197,6 +200,7 @@ impl Default for RenderDescription {
             seed: 0,
             sampler: SamplerName::Stratified,
             early_exit: true,
+            replicates: 1,
         }
     }
 }

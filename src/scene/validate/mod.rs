@@ -64,6 +64,8 @@ pub struct SceneOverrides {
     pub samples_per_pixel: Option<u32>,
     pub sampler: Option<SamplerKind>,
     pub early_exit: Option<bool>,
+    /// Replicates per pixel, overriding `render.replicates`.
+    pub replicates: Option<u32>,
     pub seed: Option<u64>,
     /// Which ray-query accelerator to build (default: by scene size).
     pub accelerator: AcceleratorChoice,

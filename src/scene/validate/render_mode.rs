@@ -2,7 +2,7 @@
 //! sample counts they imply, and the bounce limit.
 
 use super::{MAX_REFLECTION_DEPTH, MAX_SAMPLES_PER_PIXEL, SceneOverrides, Validator};
-use crate::render::{RenderMode, SamplingSettings};
+use crate::render::{MAX_REPLICATES, RenderMode, SamplingSettings};
 use crate::sampling::SamplerKind;
 use crate::scene::description::{DEFAULT_MODE, ModeFlag, RenderDescription, SamplerName};
 
@@ -92,6 +92,29 @@ impl Validator<'_> {
                 );
             }
             sampling.samples_per_pixel = spp;
+        }
+        let replicates = overrides.replicates.unwrap_or(render.replicates);
+        let from = if overrides.replicates.is_some() {
+            " (from --replicates)"
+        } else {
+            ""
+        };
+        let spp = sampling.samples_per_pixel;
+        if replicates == 0 || replicates > MAX_REPLICATES {
+            self.error(
+                "render.replicates",
+                format!("must be between 1 and {MAX_REPLICATES}, got {replicates}{from}"),
+            );
+        } else if !spp.is_multiple_of(replicates) && spp != 1 {
+            self.error(
+                "render.replicates",
+                format!(
+                    "{replicates} replicates{from} need a sample count divisible by {replicates} (or 1: each replicate is then the pixel centre with its own shadow rays), got {spp} spp; give --spp {}",
+                    spp.div_ceil(replicates) * replicates
+                ),
+            );
+        } else {
+            sampling.replicates = replicates;
         }
         let depth = overrides.reflection_depth.unwrap_or(render.reflection_depth);
         if depth > MAX_REFLECTION_DEPTH {
