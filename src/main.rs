@@ -178,7 +178,7 @@ struct BudgetArgs {
     /// one is predicted to end within SECONDS; the image is the last complete pass.
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     time_budget: Option<f64>,
-    /// Fewest samples a pixel takes under --target-noise (default 4 per replicate).
+    /// Fewest samples a pixel takes under --target-noise (default 2 per replicate).
     #[arg(long, value_name = "N")]
     min_spp: Option<u32>,
     /// Most samples a pixel takes under --target-noise or --time-budget
@@ -382,9 +382,12 @@ struct ConvergeArgs {
     /// Samples per pixel of the reference (2 to 65536).
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(2..=65_536))]
     reference_spp: u32,
-    /// Timed renders per setting, the median reported (3 to 1000).
+    /// Timed renders per setting, the fastest reported (3 to 1000).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(3..=1000))]
     runs: u32,
+    /// --min-spp of the adaptive (--target-noise) lines.
+    #[arg(long, value_name = "N")]
+    adaptive_min_spp: Option<u32>,
     /// Worker threads.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     threads: Option<u32>,
@@ -920,6 +923,7 @@ fn run_converge(args: ConvergeArgs) -> anyhow::Result<()> {
         reference_spp: args.reference_spp,
         runs: args.runs as usize,
         threads: args.threads.map(|t| t as usize),
+        adaptive_min_spp: args.adaptive_min_spp,
     };
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
         let bar = ProgressBar::new(1);

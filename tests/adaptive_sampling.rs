@@ -332,7 +332,7 @@ fn cli_refuses_a_zero_budget_and_reports_an_unreachable_target_without_hanging()
         text.contains("are still above the noise target at the 32 spp cap"),
         "{text}"
     );
-    assert!(text.contains("adaptive to noise 0.0000001: 32-32 spp"), "{text}");
+    assert!(text.contains("adaptive to noise 0.0000001: 16-32 spp"), "{text}");
     assert!(out.exists() && spp_map.exists());
     let map = image::open(&spp_map).expect("a PNG").to_luma8();
     assert_eq!(map.dimensions(), (32, 24));

@@ -177,13 +177,20 @@ fn converge_writes_csv_markdown_and_plot_for_a_tiny_scene() {
     ]);
     assert!(output.status.success(), "{}", text(&output));
     let csv = std::fs::read_to_string(dir.join("convergence.csv")).expect("csv");
-    // Header, 2 samplers x 5 AA levels, 2 early-exit settings x 3 shadow levels.
-    assert_eq!(csv.lines().count(), 1 + 10 + 6, "{csv}");
-    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 15));
+    // Header, 2 samplers x 5 AA levels, 2 adaptive lines x 5 targets, the
+    // scene's own sampling, 2 early-exit settings x 3 shadow levels.
+    assert_eq!(csv.lines().count(), 1 + 10 + 10 + 1 + 6, "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 17));
     // Each row names the reference it was measured against, and its work.
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
-    assert!(rows[..10].iter().all(|r| r[1] == "anti-aliasing"), "{csv}");
-    assert!(rows[10..].iter().all(|r| r[1] == "soft shadows"), "{csv}");
+    assert!(rows[..21].iter().all(|r| r[1] == "anti-aliasing"), "{csv}");
+    assert!(
+        rows[10..20]
+            .iter()
+            .all(|r| r[0].starts_with("adaptive") && !r[15].is_empty()),
+        "{csv}"
+    );
+    assert!(rows[21..].iter().all(|r| r[1] == "soft shadows"), "{csv}");
     assert!(
         rows.iter()
             .all(|r| r[6].parse::<f64>().is_ok_and(|rays| rays >= 1.0)),
@@ -194,6 +201,7 @@ fn converge_writes_csv_markdown_and_plot_for_a_tiny_scene() {
         "## References",
         "## Fitted slopes",
         "## Early exit",
+        "## Adaptive sampling against uniform",
         "## Fastest setting",
         "Against the anti-aliasing reference",
         "Against the soft shadows reference",

@@ -13,6 +13,16 @@
 //! (fully dark). It saves most rays away from penumbrae at the price of a
 //! bias inside them; `docs/convergence.md` measures both.
 
+use glam::DVec2;
+
+use crate::sampling::{concentric_disc, sobol_owen_2d};
+
+/// Point `index` of the soft-shadow disc pattern with `scramble`, on the
+/// unit disc: the one point set every soft shadow uses.
+pub fn disc_point(index: u32, scramble: u32) -> DVec2 {
+    concentric_disc(sobol_owen_2d(index, scramble))
+}
+
 /// Rays after which an all-unoccluded start ends the estimate as lit.
 pub const EARLY_EXIT_LIT_AFTER: u32 = 15;
 /// Rays after which an all-occluded start ends the estimate as dark.
@@ -96,6 +106,59 @@ pub fn early_exit_bias(v: f64, ray_count: u32) -> f64 {
     lit_term - dark_term
 }
 
+/// The distance from the centre of the unit disc of a chord that cuts off
+/// `fraction` of its area (0 <= fraction <= 1/2), by bisection on the
+/// segment area `(acos c - c sqrt(1 - c^2)) / pi`.
+fn chord_distance_cutting(fraction: f64) -> f64 {
+    let segment =
+        |c: f64| (c.clamp(-1.0, 1.0).acos() - c * (1.0 - c * c).max(0.0).sqrt()) / std::f64::consts::PI;
+    let (mut low, mut high) = (0.0, 1.0);
+    for _ in 0..60 {
+        let middle = 0.5 * (low + high);
+        if segment(middle) > fraction {
+            low = middle;
+        } else {
+            high = middle;
+        }
+    }
+    0.5 * (low + high)
+}
+
+/// The early exit's bias for rtx's own disc points: the mean of the
+/// early-exit estimate minus the true visibility `v`, for a straight
+/// occluder edge across the light's disc (the common penumbra: a blocker
+/// much larger than the light), averaged over `scrambles` Owen scrambles
+/// and as many edge directions. Independent rays have the closed form
+/// [`early_exit_bias`]; the stratified points differ, because the first
+/// 15 points of a scrambled Sobol sequence cover the disc evenly, so a
+/// blocked sliver is found more often than by 15 independent rays.
+pub fn early_exit_bias_of_disc_points(v: f64, ray_count: u32, scrambles: u32) -> f64 {
+    let blocked = 1.0 - v;
+    // The edge cuts off the blocked part (or, above 1/2, leaves the lit one).
+    let distance = if blocked <= 0.5 {
+        chord_distance_cutting(blocked)
+    } else {
+        -chord_distance_cutting(1.0 - blocked)
+    };
+    let mut total = 0.0;
+    for trial in 0..scrambles {
+        let scramble = (crate::sampling::SampleKey {
+            seed: 0x0b1a_5ed,
+            x: trial,
+            y: 0,
+            sample: 0,
+        })
+        .hash(0) as u32;
+        let angle = std::f64::consts::TAU * (f64::from(trial) + 0.5) / f64::from(scrambles);
+        let normal = DVec2::new(angle.cos(), angle.sin());
+        let estimate = estimate_visibility(ray_count, true, |index| {
+            disc_point(index, scramble).dot(normal) > distance
+        });
+        total += estimate.fraction;
+    }
+    total / f64::from(scrambles) - v
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -156,6 +219,30 @@ mod tests {
         let e = estimate_visibility(50, true, |i| i == 3);
         assert_eq!(e.rays_cast, 50);
         assert_eq!(e.fraction, 49.0 / 50.0);
+    }
+
+    #[test]
+    fn disc_point_bias_is_unbiased_without_an_exit_and_below_the_independent_form_near_the_peak() {
+        // Half the disc blocked: no start is all lit or all dark in
+        // practice, so the estimate is the unbiased fraction.
+        assert!(early_exit_bias_of_disc_points(0.5, 50, 4000).abs() < 2e-3);
+        // Near V = 15/16 the stratified points exit less often than
+        // independent rays would (measured +0.012 against +0.0165).
+        let measured = early_exit_bias_of_disc_points(0.94, 50, 20_000);
+        let independent = early_exit_bias(0.94, 50);
+        assert!(
+            measured > 0.005 && measured < independent - 0.002,
+            "{measured} vs {independent}"
+        );
+    }
+
+    #[test]
+    fn chord_cuts_the_asked_fraction() {
+        for fraction in [0.01, 0.1, 0.3, 0.5] {
+            let c = chord_distance_cutting(fraction);
+            let area = (c.acos() - c * (1.0 - c * c).sqrt()) / std::f64::consts::PI;
+            assert!((area - fraction).abs() < 1e-12, "{fraction}: {area}");
+        }
     }
 
     #[test]

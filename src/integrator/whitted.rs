@@ -24,13 +24,13 @@ use glam::DVec3;
 use super::RayCounts;
 use super::differentials::{self, OffsetHits};
 use super::media::MediumStack;
-use super::visibility::{VisibilityEstimate, estimate_visibility};
+use super::visibility::{VisibilityEstimate, disc_point, estimate_visibility};
 use crate::accel::SurfaceHit;
 use crate::color::Color;
 use crate::geometry::math::orthonormal_basis;
 use crate::geometry::ray::{Ray, RayDifferential, SurfacePoint};
 use crate::render::RenderSettings;
-use crate::sampling::{FIRST_SHADING_DIMENSION, SampleKey, concentric_disc, sobol_owen_2d};
+use crate::sampling::{FIRST_SHADING_DIMENSION, SampleKey};
 use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
 use crate::shading::light::Light;
 use crate::shading::material::Material;
@@ -461,7 +461,7 @@ fn light_visibility(
     *sampler.next_dimension += 1;
     let (disc_u, disc_v) = orthonormal_basis(light_direction);
     let estimate = estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
-        let offset = concentric_disc(sobol_owen_2d(index, scramble)) * light.radius;
+        let offset = disc_point(index, scramble) * light.radius;
         let target = light.position + disc_u * offset.x + disc_v * offset.y;
         if point.side_towards(target - point.position) != side {
             return true;

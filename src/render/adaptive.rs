@@ -22,8 +22,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::{
-    MAX_REPLICATES, PassResult, PixelEstimate, PixelMaps, PixelRect, RenderSettings, ReplicateSums, RowStats,
-    differential_spacing,
+    MAX_REPLICATES, PassResult, PixelEstimate, PixelMaps, PixelRect, REPLICATE_DIFFERENTIAL_SPACING,
+    RenderSettings, ReplicateSums, RowStats,
 };
 use crate::color::Color;
 use crate::integrator::{NoObserver, TraceObserver, TraceScratch};
@@ -31,10 +31,59 @@ use crate::world::World;
 
 /// One pixel sampled until its estimated standard error is at most `noise`:
 /// `min_samples_per_pixel` first, then doubling every replicate, up to
-/// `settings.sampling.samples_per_pixel`. A pixel that reaches the cap
-/// above the target is counted in `stats.unmet_pixels`.
+/// `settings.sampling.samples_per_pixel`. With `refine` (a neighbour's
+/// first pass is above the target) it doubles at least once, whatever its
+/// own first pass says. A pixel that reaches the cap above the target is
+/// counted in `stats.unmet_pixels`. Returns the pixel and the error its
+/// last decision used (the estimate, or the quantisation floor when that
+/// is larger).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn pixel_to_target_noise<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    pixel: (u32, u32),
+    noise: f64,
+    min_samples_per_pixel: u32,
+    refine: bool,
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+    observer: &mut O,
+) -> (PixelEstimate, f64) {
+    let replicates = settings.sampling.replicates;
+    let most = settings.sampling.samples_per_pixel / replicates;
+    let spacing = REPLICATE_DIFFERENTIAL_SPACING;
+    let mut storage = [Color::ZERO; MAX_REPLICATES as usize];
+    let mut sums = ReplicateSums::new(&mut storage[..replicates as usize], 0);
+    let first = (min_samples_per_pixel / replicates).max(1);
+    let mut size = first;
+    loop {
+        sums.extend(world, settings, pixel, size, spacing, scratch, stats, observer);
+        let estimate = sums.estimate();
+        let must_refine = refine && size == first && size < most;
+        let decided_on = estimate.standard_error().max(sums.quantisation_floor());
+        if decided_on <= noise && !must_refine {
+            return (estimate, decided_on);
+        }
+        if size >= most {
+            stats.unmet_pixels += 1;
+            return (estimate, decided_on);
+        }
+        size = (size * 2).min(most);
+    }
+}
+
+/// The pixels around `(x, y)` (itself included) inside the image.
+fn neighbourhood(settings: &RenderSettings, (x, y): (u32, u32)) -> impl Iterator<Item = (u32, u32)> {
+    let (width, height) = (settings.camera.width, settings.camera.height);
+    (y.saturating_sub(1)..=(y + 1).min(height - 1))
+        .flat_map(move |ny| (x.saturating_sub(1)..=(x + 1).min(width - 1)).map(move |nx| (nx, ny)))
+}
+
+/// [`pixel_to_target_noise`] for one pixel on its own (for `rtx
+/// explain`): its neighbours' first passes are computed here, the same
+/// decision [`render_to_target_noise`] makes.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn lone_pixel_to_target_noise<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
     pixel: (u32, u32),
@@ -44,29 +93,163 @@ pub(super) fn pixel_to_target_noise<O: TraceObserver>(
     stats: &mut RowStats,
     observer: &mut O,
 ) -> PixelEstimate {
-    let replicates = settings.sampling.replicates;
-    let most = settings.sampling.samples_per_pixel / replicates;
-    // Footprints sized for the fewest samples a pixel may end with, so no
-    // pixel's textures are under-filtered.
-    let spacing = differential_spacing(min_samples_per_pixel);
-    let mut storage = [Color::ZERO; MAX_REPLICATES as usize];
-    let mut sums = ReplicateSums {
-        sums: &mut storage[..replicates as usize],
-        size: 0,
+    let mut ignored = RowStats::default();
+    let refine = neighbourhood(settings, pixel)
+        .filter(|&n| n != pixel)
+        .any(|neighbour| {
+            let first = pixel_to_target_noise(
+                world,
+                settings,
+                neighbour,
+                f64::INFINITY,
+                min_samples_per_pixel,
+                false,
+                scratch,
+                &mut ignored,
+                &mut NoObserver,
+            );
+            first.1 > noise
+        });
+    pixel_to_target_noise(
+        world,
+        settings,
+        pixel,
+        noise,
+        min_samples_per_pixel,
+        refine,
+        scratch,
+        stats,
+        observer,
+    )
+    .0
+}
+
+/// Every pixel of `area` to the noise target, in two steps: a first pass
+/// of `min_samples_per_pixel` over the area and a one-pixel border, then
+/// every pixel whose own first pass or any neighbour's is above the
+/// target goes on doubling. The neighbours catch a pixel whose first
+/// samples all missed a thin edge and so look noise-free: its neighbours
+/// along the edge rarely all miss it too. The decision depends only on
+/// samples of fixed pixels, so the image is the same for any thread count
+/// and any crop.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn render_to_target_noise(
+    world: &World,
+    settings: &RenderSettings,
+    area: PixelRect,
+    noise: f64,
+    min_samples_per_pixel: u32,
+    keep_maps: bool,
+    on_row_done: &(dyn Fn() + Sync),
+    cancel: &AtomicBool,
+) -> Option<PassResult> {
+    let (image_width, image_height) = (settings.camera.width, settings.camera.height);
+    let border = PixelRect {
+        x: area.x.saturating_sub(1),
+        y: area.y.saturating_sub(1),
+        width: (area.x + area.width + 1).min(image_width) - area.x.saturating_sub(1),
+        height: (area.y + area.height + 1).min(image_height) - area.y.saturating_sub(1),
     };
-    let mut size = (min_samples_per_pixel / replicates).max(1);
-    loop {
-        sums.extend(world, settings, pixel, size, spacing, scratch, stats, observer);
-        let estimate = sums.estimate();
-        if estimate.standard_error() <= noise {
-            return estimate;
-        }
-        if size >= most {
-            stats.unmet_pixels += 1;
-            return estimate;
-        }
-        size = (size * 2).min(most);
+    // First pass over the area and its border.
+    let first: Vec<(RowStats, Vec<(PixelEstimate, f64)>)> = (0..border.height)
+        .into_par_iter()
+        .map_init(TraceScratch::default, |scratch, row| {
+            let mut stats = RowStats::default();
+            if cancel.load(Ordering::Relaxed) {
+                return (stats, Vec::new());
+            }
+            let y = border.y + row;
+            let estimates = (0..border.width)
+                .map(|column| {
+                    pixel_to_target_noise(
+                        world,
+                        settings,
+                        (border.x + column, y),
+                        f64::INFINITY,
+                        min_samples_per_pixel,
+                        false,
+                        scratch,
+                        &mut stats,
+                        &mut NoObserver,
+                    )
+                })
+                .collect();
+            (stats, estimates)
+        })
+        .collect();
+    if cancel.load(Ordering::Relaxed) {
+        return None;
     }
+    let first_error = |(x, y): (u32, u32)| first[(y - border.y) as usize].1[(x - border.x) as usize].1;
+    let width = area.width as usize;
+    let mut pixels = vec![Color::ZERO; width * area.height as usize];
+    let rows: Vec<(RowStats, Vec<(u32, f32)>)> = pixels
+        .par_chunks_mut(width)
+        .enumerate()
+        .map_init(TraceScratch::default, |scratch, (row, row_pixels)| {
+            let y = area.y + row as u32;
+            let mut stats = RowStats::default();
+            let mut row_maps = Vec::new();
+            if cancel.load(Ordering::Relaxed) {
+                return (stats, row_maps);
+            }
+            for (column, pixel) in row_pixels.iter_mut().enumerate() {
+                let position = (area.x + column as u32, y);
+                let (first_pass, first_error_of_pixel) =
+                    first[(y - border.y) as usize].1[(position.0 - border.x) as usize];
+                let own_above = first_error_of_pixel > noise;
+                let neighbour_above = neighbourhood(settings, position)
+                    .filter(|&n| n != position)
+                    .any(|n| first_error(n) > noise);
+                let estimate = if own_above || neighbour_above {
+                    pixel_to_target_noise(
+                        world,
+                        settings,
+                        position,
+                        noise,
+                        min_samples_per_pixel,
+                        neighbour_above,
+                        scratch,
+                        &mut stats,
+                        &mut NoObserver,
+                    )
+                    .0
+                } else {
+                    first_pass
+                };
+                stats.squared_standard_error += estimate.variance.element_sum();
+                stats.samples += u64::from(estimate.samples);
+                *pixel = estimate.color;
+                if keep_maps {
+                    row_maps.push((estimate.samples, estimate.standard_error() as f32));
+                }
+            }
+            on_row_done();
+            (stats, row_maps)
+        })
+        .collect();
+    if cancel.load(Ordering::Relaxed) {
+        return None;
+    }
+    let maps = keep_maps.then(|| PixelMaps {
+        width: area.width,
+        height: area.height,
+        samples: rows.iter().flat_map(|(_, m)| m.iter().map(|p| p.0)).collect(),
+        standard_error: rows.iter().flat_map(|(_, m)| m.iter().map(|p| p.1)).collect(),
+    });
+    let mut stats: Vec<RowStats> = rows.into_iter().map(|(stats, _)| stats).collect();
+    // The first pass's rays were cast too (its samples are counted where a
+    // pixel kept them): its counts go with the first row.
+    for (first_stats, _) in &first {
+        stats[0].counts += first_stats.counts;
+    }
+    Some(PassResult {
+        pixels,
+        rows: stats,
+        maps,
+        passes: None,
+        samples_per_pixel: None,
+    })
 }
 
 /// Progressive passes over `area` while the next one is predicted to end
@@ -85,7 +268,7 @@ pub(super) fn render_passes_within(
     let most = settings.sampling.samples_per_pixel / settings.sampling.replicates;
     let width = area.width as usize;
     let height = area.height as usize;
-    let spacing = differential_spacing(settings.sampling.replicates);
+    let spacing = REPLICATE_DIFFERENTIAL_SPACING;
     let mut state = vec![Color::ZERO; width * height * replicates];
     let mut rows = vec![RowStats::default(); height];
     let started = Instant::now();
@@ -111,7 +294,7 @@ pub(super) fn render_passes_within(
                 }
                 let y = area.y + row as u32;
                 for (column, sums) in row_sums.chunks_mut(replicates).enumerate() {
-                    let mut sums = ReplicateSums { sums, size };
+                    let mut sums = ReplicateSums::new(sums, size);
                     let pixel = (area.x + column as u32, y);
                     sums.extend(
                         world,
@@ -149,7 +332,7 @@ pub(super) fn render_passes_within(
     });
     for (row, row_sums) in state.chunks_mut(width * replicates).enumerate() {
         for sums in row_sums.chunks_mut(replicates) {
-            let estimate = ReplicateSums { sums, size }.estimate();
+            let estimate = ReplicateSums::new(sums, size).estimate();
             pixels.push(estimate.color);
             rows[row].squared_standard_error += estimate.variance.element_sum();
             rows[row].samples += u64::from(estimate.samples);

@@ -71,6 +71,9 @@ pub enum RenderError {
         image_width: u32,
         image_height: u32,
     },
+    /// A sample budget that cannot be used (the message says why).
+    #[error("{0}")]
+    Budget(String),
 }
 
 /// An upper bound on the rays a render may cast: camera rays, times the
@@ -192,7 +195,22 @@ pub fn render_image(
                 cancel,
             )
         }),
-        SampleBudget::Fixed | SampleBudget::TargetNoise { .. } => pool
+        SampleBudget::TargetNoise {
+            noise,
+            min_samples_per_pixel,
+        } => pool.install(|| {
+            adaptive::render_to_target_noise(
+                world,
+                settings,
+                area,
+                noise,
+                min_samples_per_pixel,
+                options.pixel_maps,
+                on_row_done,
+                cancel,
+            )
+        }),
+        SampleBudget::Fixed => pool
             .install(|| render_every_pixel(world, settings, area, options.pixel_maps, on_row_done, cancel)),
     };
     let Some(pass) = pass else {
@@ -417,7 +435,7 @@ pub fn estimate_pixel<O: TraceObserver>(
         SampleBudget::TargetNoise {
             noise,
             min_samples_per_pixel,
-        } => adaptive::pixel_to_target_noise(
+        } => adaptive::lone_pixel_to_target_noise(
             world,
             settings,
             (x, y),
@@ -431,12 +449,9 @@ pub fn estimate_pixel<O: TraceObserver>(
         // pixel of the uniform render the passes reached.
         SampleBudget::Fixed | SampleBudget::TimeBudget { .. } if settings.sampling.replicates > 1 => {
             let mut storage = [Color::ZERO; MAX_REPLICATES as usize];
-            let mut replicates = ReplicateSums {
-                sums: &mut storage[..settings.sampling.replicates as usize],
-                size: 0,
-            };
+            let mut replicates = ReplicateSums::new(&mut storage[..settings.sampling.replicates as usize], 0);
             let size = (settings.sampling.samples_per_pixel / settings.sampling.replicates).max(1);
-            let spacing = differential_spacing(settings.sampling.samples_per_pixel);
+            let spacing = REPLICATE_DIFFERENTIAL_SPACING;
             replicates.extend(world, settings, (x, y), size, spacing, scratch, stats, observer);
             replicates.estimate()
         }
@@ -453,8 +468,15 @@ pub fn estimate_pixel<O: TraceObserver>(
 /// scaling, with the same floor of 1/8): the spacing of the ray
 /// differentials that size texture footprints.
 fn differential_spacing(samples_per_pixel: u32) -> f64 {
-    (1.0 / f64::from(samples_per_pixel.max(1)).sqrt()).max(0.125)
+    (1.0 / f64::from(samples_per_pixel.max(1)).sqrt()).max(REPLICATE_DIFFERENTIAL_SPACING)
 }
+
+/// The differential spacing of every replicated render: the finest, so
+/// that the footprint is the same at every sample count. A pixel's
+/// texture filter is then the same after any pass, the replicate spread
+/// sees texture aliasing as the noise it is, and an adaptive or
+/// time-budget pixel converges to the same value as a uniform one.
+pub(crate) const REPLICATE_DIFFERENTIAL_SPACING: f64 = 0.125;
 
 /// One camera sample of pixel `(x, y)` at `offset` inside it: the colour
 /// its ray brings back, with a non-finite colour counted and taken as
@@ -554,9 +576,39 @@ fn single_set_pixel<O: TraceObserver>(
 pub(crate) struct ReplicateSums<'a> {
     pub(crate) sums: &'a mut [Color],
     pub(crate) size: u32,
+    /// The smallest and largest sample seen, per channel (since `new`).
+    lowest: Color,
+    highest: Color,
 }
 
-impl ReplicateSums<'_> {
+impl<'a> ReplicateSums<'a> {
+    /// Sums that already hold `size` points per replicate.
+    pub(crate) fn new(sums: &'a mut [Color], size: u32) -> ReplicateSums<'a> {
+        ReplicateSums {
+            sums,
+            size,
+            lowest: Color::INFINITY,
+            highest: Color::NEG_INFINITY,
+        }
+    }
+
+    /// A floor under the standard error for deciding to stop: the
+    /// replicate means are averages of `size` samples, so where samples
+    /// take a few distinct values (an edge: this colour or that) the means
+    /// move in steps of range / size, and all replicates can land on the
+    /// same step by chance, estimating zero. Taking the step as uniform
+    /// quantisation noise, `(range / size)^2 / 12` per replicate, keeps
+    /// such a pixel sampling until its steps are below the target. Zero
+    /// where every sample was the same.
+    pub(crate) fn quantisation_floor(&self) -> f64 {
+        if self.size == 0 || self.lowest.x > self.highest.x {
+            return 0.0;
+        }
+        let step = (self.highest - self.lowest) / f64::from(self.size);
+        let variance = step * step / (12.0 * self.sums.len() as f64);
+        (variance.element_sum() / 3.0).sqrt()
+    }
+
     /// Adds points `self.size .. new_size` to every replicate, in sample
     /// order (so any way of reaching a size gives the same sums, bit for
     /// bit).
@@ -591,6 +643,8 @@ impl ReplicateSums<'_> {
                 let color =
                     trace_pixel_sample(world, settings, &key, offset, spacing, scratch, stats, observer);
                 self.sums[replicate as usize] += color;
+                self.lowest = self.lowest.min(color);
+                self.highest = self.highest.max(color);
             }
         }
         self.size = self.size.max(new_size);

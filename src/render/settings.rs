@@ -184,7 +184,7 @@ impl SamplingSettings {
             SampleBudget::TargetNoise { noise, .. } => {
                 let min = check(
                     "--min-spp",
-                    request.min_samples_per_pixel.unwrap_or((4 * replicates).min(max)),
+                    request.min_samples_per_pixel.unwrap_or((2 * replicates).min(max)),
                 )?;
                 if min > max {
                     return Err(BudgetError::MinimumAboveMaximum { min, max });

@@ -26,8 +26,10 @@ pub use estimator::{EstimatorCheck, check_noise_estimate};
 
 use super::metrics::{ErrorMetrics, compare, mean_signed_difference};
 use crate::film::Framebuffer;
+use crate::render::settings::BudgetRequest;
 use crate::render::{
-    NoiseEstimate, RenderError, RenderOptions, RenderSettings, RenderStats, SamplingSettings, render,
+    NoiseEstimate, RenderError, RenderOptions, RenderSettings, RenderStats, SampleBudget, SamplingSettings,
+    render,
 };
 use crate::sampling::SamplerKind;
 use crate::world::World;
@@ -36,6 +38,12 @@ use crate::world::World;
 pub const SWEPT_SAMPLES_PER_PIXEL: [u32; 5] = [1, 4, 16, 36, 64];
 /// The soft-shadow levels swept (the report's Low, High, Extreme).
 pub const SWEPT_SHADOW_RAYS: [u32; 3] = [10, 50, 500];
+/// The noise targets of the adaptive sweep (linear units; 0.004 is about
+/// one 8-bit step in mid-grey).
+pub const SWEPT_TARGET_NOISES: [f64; 5] = [0.016, 0.008, 0.004, 0.002, 0.001];
+/// Shadow rays per camera sample of the second adaptive line in a
+/// soft-shadow scene: few rays, many samples where they are needed.
+pub const ADAPTIVE_SHADOW_RAYS: u32 = 10;
 /// Linear difference between the converged soft shadow and the hard one
 /// above which a pixel counts as penumbra (far below one 8-bit step, far
 /// above rounding).
@@ -56,6 +64,8 @@ pub struct ConvergenceOptions {
     /// Timed renders per setting; the median is reported (at least 3).
     pub runs: usize,
     pub threads: Option<usize>,
+    /// `--min-spp` of the adaptive lines (`None`: the render's default).
+    pub adaptive_min_spp: Option<u32>,
 }
 
 impl Default for ConvergenceOptions {
@@ -64,6 +74,7 @@ impl Default for ConvergenceOptions {
             reference_spp: 256,
             runs: 3,
             threads: None,
+            adaptive_min_spp: None,
         }
     }
 }
@@ -87,6 +98,27 @@ pub struct SweepResult {
     /// The render's own noise estimate (RMS standard error); `None` for a
     /// deterministic render.
     pub noise_estimate: Option<f64>,
+    /// Camera samples per pixel, averaged (differs from the setting's
+    /// count only for adaptive rows).
+    pub mean_samples_per_pixel: f64,
+}
+
+impl SweepResult {
+    /// The noise target of an adaptive row.
+    pub fn target_noise(&self) -> Option<f64> {
+        match self.sampling.budget {
+            SampleBudget::TargetNoise { noise, .. } => Some(noise),
+            _ => None,
+        }
+    }
+}
+
+/// Where adaptive sampling reaches a uniform setting's error: the uniform
+/// row, and the fastest adaptive row with at most its RMSE.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdaptiveComparison {
+    pub uniform: SweepResult,
+    pub adaptive: Option<SweepResult>,
 }
 
 /// A reference image and what it cost.
@@ -128,6 +160,8 @@ pub struct ConvergenceReport {
     pub references: Vec<ReferenceInfo>,
     pub results: Vec<SweepResult>,
     pub early_exit: Vec<EarlyExitEffect>,
+    /// Adaptive sampling against the most expensive uniform setting(s).
+    pub adaptive: Vec<AdaptiveComparison>,
 }
 
 /// "hard" or the shadow-ray count, for tables.
@@ -224,6 +258,7 @@ impl Sweep<'_> {
                 NoiseEstimate::Deterministic => None,
                 estimate => Some(estimate.rms()),
             },
+            mean_samples_per_pixel: stats.budget.mean_samples_per_pixel,
         };
         Ok((result, image))
     }
@@ -241,7 +276,15 @@ pub fn run_convergence(
     let runs = options.runs.max(3);
     let own = settings.sampling;
     let soft = settings.mode.shadow && own.soft_shadow_rays.is_some() && !world.lights.is_empty();
-    let aa_renders = 2 + 2 * SWEPT_SAMPLES_PER_PIXEL.len() * runs;
+    let adaptive_lines = if soft && own.soft_shadow_rays.is_some_and(|n| n > ADAPTIVE_SHADOW_RAYS) {
+        2
+    } else {
+        1
+    };
+    let aa_renders = 2
+        + 2 * SWEPT_SAMPLES_PER_PIXEL.len() * runs
+        + adaptive_lines * SWEPT_TARGET_NOISES.len() * runs
+        + if soft { runs } else { 0 };
     let soft_renders = if soft {
         2 + 1 + 2 * SWEPT_SHADOW_RAYS.len() * runs
     } else {
@@ -279,6 +322,61 @@ pub fn run_convergence(
             results.push(sweep.measure(settings, &method, sampling, &aa_reference, 0)?.0);
         }
     }
+
+    // Adaptive lines, against the anti-aliasing reference: with the scene's
+    // shadow rays and, in a soft-shadow scene, with few rays per sample.
+    let mut adaptive_rays = vec![own.soft_shadow_rays];
+    if adaptive_lines == 2 {
+        adaptive_rays.push(Some(ADAPTIVE_SHADOW_RAYS));
+    }
+    let mut adaptive_results = Vec::new();
+    for rays in adaptive_rays {
+        for noise in SWEPT_TARGET_NOISES {
+            let request = BudgetRequest {
+                target_noise: Some(noise),
+                min_samples_per_pixel: options.adaptive_min_spp,
+                ..BudgetRequest::default()
+            };
+            let sampling = SamplingSettings {
+                soft_shadow_rays: rays,
+                replicates: 1,
+                ..own
+            }
+            .with_budget(&request)
+            .map_err(|error| RenderError::Budget(error.to_string()))?;
+            let method = match rays {
+                Some(n) if soft => format!("adaptive with {n} shadow rays"),
+                _ => "adaptive".to_string(),
+            };
+            let (result, _) = sweep.measure(settings, &method, sampling, &aa_reference, 0)?;
+            adaptive_results.push(result.clone());
+            results.push(result);
+        }
+    }
+    // The uniform settings adaptive sampling is set against: 64 stratified
+    // spp and, in a soft-shadow scene, the scene's own sampling.
+    let mut uniform_targets: Vec<SweepResult> = results
+        .iter()
+        .filter(|r| r.reference == 0 && r.sampling.sampler == SamplerKind::Stratified)
+        .filter(|r| r.sampling.samples_per_pixel == *SWEPT_SAMPLES_PER_PIXEL.last().expect("levels"))
+        .cloned()
+        .collect();
+    if soft {
+        let (own_row, _) = sweep.measure(settings, "scene's own sampling", own, &aa_reference, 0)?;
+        uniform_targets.push(own_row.clone());
+        results.push(own_row);
+    }
+    let adaptive = uniform_targets
+        .into_iter()
+        .map(|uniform| AdaptiveComparison {
+            adaptive: adaptive_results
+                .iter()
+                .filter(|a| a.metrics.rmse <= uniform.metrics.rmse)
+                .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+                .cloned(),
+            uniform,
+        })
+        .collect();
 
     if soft {
         let shadow_reference_sampling = SamplingSettings {
@@ -359,5 +457,6 @@ pub fn run_convergence(
         references,
         results,
         early_exit,
+        adaptive,
     })
 }

@@ -6,6 +6,18 @@ use std::path::{Path, PathBuf};
 use super::{ConvergenceReport, SweepResult, shadow_rays_label};
 use crate::analysis::plot::{Series, log_log_chart, log_log_slope};
 
+/// The samples per pixel of a row: the count, or for an adaptive row its
+/// mean and cap.
+fn samples_label(r: &SweepResult) -> String {
+    match r.target_noise() {
+        Some(_) => format!(
+            "{:.1} (mean; up to {})",
+            r.mean_samples_per_pixel, r.sampling.samples_per_pixel
+        ),
+        None => r.sampling.samples_per_pixel.to_string(),
+    }
+}
+
 impl ConvergenceReport {
     /// Methods in first-appearance order, with their (seconds, RMSE) points.
     pub fn series(&self) -> Vec<(String, Vec<(f64, f64)>)> {
@@ -48,12 +60,12 @@ impl ConvergenceReport {
 
     pub fn to_csv(&self) -> String {
         let mut csv = String::from(
-            "method,reference,sampler,spp,shadow_rays,early_exit,rays_per_pixel,seconds,rmse,psnr_db,rel_mse,mean_abs,max_abs,shadow_rays_per_point,noise_estimate\n",
+            "method,reference,sampler,spp,shadow_rays,early_exit,rays_per_pixel,seconds,rmse,psnr_db,rel_mse,mean_abs,max_abs,shadow_rays_per_point,noise_estimate,target_noise,mean_spp\n",
         );
         for r in &self.results {
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{},{},{:.3},{:.6},{:.6e},{:.3},{:.6e},{:.6e},{:.6e},{:.3},{}",
+                "{},{},{},{},{},{},{:.3},{:.6},{:.6e},{:.3},{:.6e},{:.6e},{:.6e},{:.3},{},{},{:.3}",
                 r.method,
                 self.references
                     .get(r.reference)
@@ -71,6 +83,8 @@ impl ConvergenceReport {
                 r.metrics.max_absolute,
                 r.shadow_rays_per_query,
                 r.noise_estimate.map_or(String::new(), |n| format!("{n:.6e}")),
+                r.target_noise().map_or(String::new(), |n| n.to_string()),
+                r.mean_samples_per_pixel,
             );
         }
         csv
@@ -91,7 +105,7 @@ impl ConvergenceReport {
         let _ = writeln!(md, "# Convergence: {}\n", self.scene_name);
         let _ = writeln!(
             md,
-            "{}x{} pixels, {} thread(s), each time the median of {} renders (scene loading excluded).\n",
+            "{}x{} pixels, {} thread(s), each time the fastest of {} renders (scene loading excluded).\n",
             self.width, self.height, self.threads, self.runs
         );
         let _ = writeln!(md, "## References\n");
@@ -128,8 +142,11 @@ impl ConvergenceReport {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {:.4} | {:.3e} | {:.2} | {:.3e} | {:.3e} | {:.3} | {:.1} | {} |",
-                r.method,
-                r.sampling.samples_per_pixel,
+                match r.target_noise() {
+                    Some(noise) => format!("{}, target {noise}", r.method),
+                    None => r.method.clone(),
+                },
+                samples_label(r),
                 shadow_rays_label(&r.sampling),
                 r.seconds,
                 r.metrics.rmse,
@@ -180,6 +197,50 @@ impl ConvergenceReport {
                 );
             }
         }
+        if !self.adaptive.is_empty() {
+            let _ = writeln!(md, "\n## Adaptive sampling against uniform\n");
+            let _ = writeln!(
+                md,
+                "The fastest adaptive setting (`--target-noise`) whose RMSE is at most the uniform setting's, both against the anti-aliasing reference.\n"
+            );
+            let _ = writeln!(
+                md,
+                "| uniform setting | seconds | RMSE | adaptive setting | mean spp | seconds | RMSE | time, adaptive / uniform |"
+            );
+            let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+            for comparison in &self.adaptive {
+                let u = &comparison.uniform;
+                let uniform = format!(
+                    "{}, {} spp, shadow rays {}",
+                    u.method,
+                    u.sampling.samples_per_pixel,
+                    shadow_rays_label(&u.sampling)
+                );
+                match &comparison.adaptive {
+                    Some(a) => {
+                        let _ = writeln!(
+                            md,
+                            "| {uniform} | {:.4} | {:.3e} | {}, target {} | {:.1} | {:.4} | {:.3e} | **{:.2}** |",
+                            u.seconds,
+                            u.metrics.rmse,
+                            a.method,
+                            a.target_noise().unwrap_or(0.0),
+                            a.mean_samples_per_pixel,
+                            a.seconds,
+                            a.metrics.rmse,
+                            a.seconds / u.seconds
+                        );
+                    }
+                    None => {
+                        let _ = writeln!(
+                            md,
+                            "| {uniform} | {:.4} | {:.3e} | no swept target reached it | | | | |",
+                            u.seconds, u.metrics.rmse
+                        );
+                    }
+                }
+            }
+        }
         let _ = writeln!(md, "\n## Fastest setting for a target error\n");
         let _ = writeln!(
             md,
@@ -199,7 +260,7 @@ impl ConvergenceReport {
                             md,
                             "| {target} | {}, {} spp, shadow rays {} | {:.4} | {:.3e} |",
                             r.method,
-                            r.sampling.samples_per_pixel,
+                            samples_label(r),
                             shadow_rays_label(&r.sampling),
                             r.seconds,
                             r.metrics.rmse
