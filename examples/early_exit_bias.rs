@@ -34,7 +34,7 @@ fn main() {
             let measured = early_exit_bias_of_disc_points(v, rays, scrambles);
             let independent = early_exit_bias(v, rays);
             writeln!(csv, "{v},{rays},{measured:.6e},{independent:.6e}").expect("write to a string");
-            cells.push(format!("{measured:+.4f} | {independent:+.4f}"));
+            cells.push(format!("{measured:+.4} | {independent:+.4}"));
         }
         writeln!(table, "| {v} | {} | {} |", cells[0], cells[1]).expect("write to a string");
     }

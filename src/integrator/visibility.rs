@@ -143,7 +143,7 @@ pub fn early_exit_bias_of_disc_points(v: f64, ray_count: u32, scrambles: u32) ->
     let mut total = 0.0;
     for trial in 0..scrambles {
         let scramble = (crate::sampling::SampleKey {
-            seed: 0x0b1a_5ed,
+            seed: 0x00b1_a5ed,
             x: trial,
             y: 0,
             sample: 0,
