@@ -337,3 +337,31 @@ fn cli_refuses_a_zero_budget_and_reports_an_unreachable_target_without_hanging()
     let map = image::open(&spp_map).expect("a PNG").to_luma8();
     assert_eq!(map.dimensions(), (32, 24));
 }
+
+#[test]
+fn one_adaptive_pixel_alone_is_the_pixel_of_the_whole_render() {
+    // `rtx explain` and the tile probe compute single pixels; with a noise
+    // target a pixel's decision depends on its neighbours' first passes,
+    // which the lone pixel computes itself.
+    let adaptive = with_budget(
+        scene("antialiasing.ron", 40, 30, SceneOverrides::default()),
+        BudgetRequest {
+            target_noise: Some(0.004),
+            ..BudgetRequest::default()
+        },
+    );
+    let whole = render_full(&adaptive, 2, None);
+    let mut scratch = rtx::integrator::TraceScratch::default();
+    for (x, y) in [(0, 0), (39, 29), (20, 15), (7, 22), (31, 3)] {
+        let mut stats = rtx::render::RowStats::default();
+        let alone = rtx::render::render_pixel(
+            &adaptive.world,
+            &adaptive.settings,
+            x,
+            y,
+            &mut scratch,
+            &mut stats,
+        );
+        assert_eq!(alone, whole.film.pixel(x, y), "({x}, {y})");
+    }
+}
