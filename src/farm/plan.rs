@@ -129,10 +129,15 @@ fn probe_row_costs(
     let columns = width.min(PROBE_COLUMNS);
     let rows = height.min(PROBE_ROWS);
     // One centred sample per probe pixel: the cost of a pixel is about
-    // proportional to its sample count, which is the same everywhere.
+    // proportional to its sample count, which is the same everywhere
+    // (under a noise target it is not, but the plan must not depend on
+    // samples: every task computes it alone, and `rtx plan` without the
+    // target must list the same bands).
     let probe_settings = settings.with_sampling(
         SamplingSettings {
             samples_per_pixel: 1,
+            replicates: 1,
+            budget: crate::render::SampleBudget::Fixed,
             ..settings.sampling
         },
         0,
