@@ -240,8 +240,10 @@ fn time_budget_image_is_the_uniform_render_at_the_samples_it_reached() {
 
 #[test]
 fn noise_target_with_equal_minimum_and_maximum_is_the_uniform_render() {
+    // Hard shadows: under a noise target soft-shadow rays adapt too, so
+    // only a scene without them has a uniform twin.
     let adaptive = with_budget(
-        scene("soft_shadow.ron", 40, 30, SceneOverrides::default()),
+        scene("antialiasing.ron", 40, 30, SceneOverrides::default()),
         BudgetRequest {
             target_noise: Some(1e-9),
             min_samples_per_pixel: Some(16),
@@ -252,8 +254,48 @@ fn noise_target_with_equal_minimum_and_maximum_is_the_uniform_render() {
     let rendered = render_full(&adaptive, 2, None);
     assert_eq!(
         rendered.film.pixels,
-        uniform_replicates("soft_shadow.ron", 16).pixels
+        uniform_replicates("antialiasing.ron", 16).pixels
     );
+}
+
+#[test]
+fn soft_shadow_rays_adapt_under_a_noise_target() {
+    // The same pixel target with the scene's 50 rays per shading point:
+    // fully lit and fully dark points stop at 16 rays, penumbrae go on.
+    let loaded = scene("soft_shadow.ron", 48, 32, SceneOverrides::default());
+    let uniform = render_full(
+        &with_budget(
+            loaded,
+            BudgetRequest {
+                target_noise: Some(1e9),
+                min_samples_per_pixel: Some(16),
+                max_samples_per_pixel: Some(16),
+                ..BudgetRequest::default()
+            },
+        ),
+        2,
+        None,
+    );
+    let counts = uniform.stats.counts;
+    let per_query = counts.shadow as f64 / counts.light_queries as f64;
+    // An unreachable-by-nothing target: every query stops at the minimum.
+    assert!((per_query - 16.0).abs() < 1e-9, "{per_query}");
+    let tight = render_full(
+        &with_budget(
+            scene("soft_shadow.ron", 48, 32, SceneOverrides::default()),
+            BudgetRequest {
+                target_noise: Some(1e-4),
+                min_samples_per_pixel: Some(16),
+                max_samples_per_pixel: Some(16),
+                ..BudgetRequest::default()
+            },
+        ),
+        2,
+        None,
+    );
+    let counts = tight.stats.counts;
+    let per_query = counts.shadow as f64 / counts.light_queries as f64;
+    assert!(per_query > 16.0 && per_query <= 50.0, "{per_query}");
 }
 
 #[test]

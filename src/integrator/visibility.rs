@@ -85,6 +85,72 @@ pub fn estimate_visibility(
     }
 }
 
+/// Independent disc-point sequences per adaptive visibility query.
+pub const ADAPTIVE_SHADOW_REPLICATES: u32 = 4;
+/// Fewest rays an adaptive query casts (4 points per replicate).
+pub const MIN_ADAPTIVE_SHADOW_RAYS: u32 = 16;
+
+/// The scramble of replicate `replicate` of a query scrambled by
+/// `scramble` (replicate 0 keeps it).
+pub fn replicate_scramble(scramble: u32, replicate: u32) -> u32 {
+    if replicate == 0 {
+        return scramble;
+    }
+    let mixed = (u64::from(scramble) | (u64::from(replicate) << 32)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    (mixed >> 32) as u32
+}
+
+/// Visibility from [`ADAPTIVE_SHADOW_REPLICATES`] independently scrambled
+/// disc-point sequences, interleaved, doubled until the estimate's
+/// standard error is at most `target` (or `max_rays` are cast):
+/// `occluded(replicate, index)` tells whether point `index` of
+/// `replicate` is blocked. This replaces the report's early exit under a
+/// noise target: where the first rays all agree (fully lit or fully
+/// dark) it stops after [`MIN_ADAPTIVE_SHADOW_RAYS`], as the exit does
+/// after 15 or 40, and in a penumbra it goes on exactly as long as the
+/// pixel's target needs. Where the rays disagree but the replicate
+/// fractions happen to coincide, a quantisation floor (steps of one ray,
+/// as for pixels) keeps it from stopping on that coincidence.
+pub fn estimate_visibility_to_target(
+    max_rays: u32,
+    target: f64,
+    mut occluded: impl FnMut(u32, u32) -> bool,
+) -> VisibilityEstimate {
+    let replicates = ADAPTIVE_SHADOW_REPLICATES;
+    let most = (max_rays / replicates).max(MIN_ADAPTIVE_SHADOW_RAYS / replicates);
+    let mut unoccluded = [0u32; ADAPTIVE_SHADOW_REPLICATES as usize];
+    let (mut size, mut next) = (0u32, MIN_ADAPTIVE_SHADOW_RAYS / replicates);
+    loop {
+        for index in size..next {
+            for replicate in 0..replicates {
+                if !occluded(replicate, index) {
+                    unoccluded[replicate as usize] += 1;
+                }
+            }
+        }
+        size = next;
+        let fractions = unoccluded.map(|count| f64::from(count) / f64::from(size));
+        let r = f64::from(replicates);
+        let mean = fractions.iter().sum::<f64>() / r;
+        let spread: f64 = fractions.iter().map(|f| (f - mean) * (f - mean)).sum();
+        let variance = spread / (r * (r - 1.0));
+        let total: u32 = unoccluded.iter().sum();
+        let mixed = total > 0 && total < size * replicates;
+        let floor = if mixed {
+            1.0 / (f64::from(size) * f64::from(size) * 12.0 * r)
+        } else {
+            0.0
+        };
+        if variance.max(floor).sqrt() <= target || size >= most {
+            return VisibilityEstimate {
+                fraction: mean,
+                rays_cast: size * replicates,
+            };
+        }
+        next = (size * 2).min(most);
+    }
+}
+
 /// The expected error of the early-exit estimate for independent rays that
 /// each see the light with probability `v` (the closed form the tests check
 /// the implementation against):
@@ -234,6 +300,24 @@ mod tests {
             measured > 0.005 && measured < independent - 0.002,
             "{measured} vs {independent}"
         );
+    }
+
+    #[test]
+    fn adaptive_query_stops_early_where_rays_agree_and_goes_on_in_penumbra() {
+        let lit = estimate_visibility_to_target(500, 0.01, |_, _| false);
+        assert_eq!((lit.fraction, lit.rays_cast), (1.0, MIN_ADAPTIVE_SHADOW_RAYS));
+        // A straight edge over a third of the disc, through rtx's points.
+        let distance = chord_distance_cutting(1.0 / 3.0);
+        let penumbra = estimate_visibility_to_target(512, 0.002, |replicate, index| {
+            disc_point(index, replicate_scramble(0x1234_5678, replicate)).x > distance
+        });
+        assert!(penumbra.rays_cast > 64, "{penumbra:?}");
+        assert!((penumbra.fraction - 2.0 / 3.0).abs() < 0.02, "{penumbra:?}");
+        // No more than asked for.
+        let capped = estimate_visibility_to_target(64, 0.0, |replicate, index| {
+            disc_point(index, replicate_scramble(7, replicate)).x > distance
+        });
+        assert_eq!(capped.rays_cast, 64);
     }
 
     #[test]

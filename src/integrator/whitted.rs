@@ -24,12 +24,14 @@ use glam::DVec3;
 use super::RayCounts;
 use super::differentials::{self, OffsetHits};
 use super::media::MediumStack;
-use super::visibility::{VisibilityEstimate, disc_point, estimate_visibility};
+use super::visibility::{
+    VisibilityEstimate, disc_point, estimate_visibility, estimate_visibility_to_target, replicate_scramble,
+};
 use crate::accel::SurfaceHit;
 use crate::color::Color;
 use crate::geometry::math::orthonormal_basis;
 use crate::geometry::ray::{Ray, RayDifferential, SurfacePoint};
-use crate::render::RenderSettings;
+use crate::render::{RenderSettings, SampleBudget};
 use crate::sampling::{FIRST_SHADING_DIMENSION, SampleKey};
 use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
 use crate::shading::light::Light;
@@ -357,6 +359,18 @@ fn shade_direct<O: TraceObserver>(
             }
             continue;
         }
+        let mut response = material.diffuse * cos_light;
+        if settings.mode.full_phong && material.specular != Color::ZERO {
+            let mirrored = normal * (2.0 * cos_light) - light_direction;
+            let cos_highlight = mirrored.dot(to_viewer);
+            if cos_highlight > 0.0 {
+                // Weighted by n.l like the diffuse term, so a highlight fades
+                // out as the light reaches the horizon instead of switching
+                // off there at full strength.
+                response += material.specular * (cos_highlight.powf(material.shininess) * cos_light);
+            }
+        }
+        let contribution = light.radiance * emission * response;
         let visibility = if settings.mode.shadow {
             let visibility = light_visibility(
                 world,
@@ -366,6 +380,7 @@ fn shade_direct<O: TraceObserver>(
                 light,
                 light_index,
                 light_direction,
+                contribution,
                 sampler,
                 counts,
             );
@@ -386,18 +401,6 @@ fn shade_direct<O: TraceObserver>(
                 rays_cast: 0,
             }
         };
-        let mut response = material.diffuse * cos_light;
-        if settings.mode.full_phong && material.specular != Color::ZERO {
-            let mirrored = normal * (2.0 * cos_light) - light_direction;
-            let cos_highlight = mirrored.dot(to_viewer);
-            if cos_highlight > 0.0 {
-                // Weighted by n.l like the diffuse term, so a highlight fades
-                // out as the light reaches the horizon instead of switching
-                // off there at full strength.
-                response += material.specular * (cos_highlight.powf(material.shininess) * cos_light);
-            }
-        }
-        let contribution = light.radiance * emission * response;
         let outcome = if settings.mode.shadow {
             LightOutcome::Tested {
                 fraction: visibility.fraction,
@@ -439,6 +442,7 @@ fn light_visibility(
     light: &Light,
     light_index: usize,
     light_direction: DVec3,
+    contribution: Color,
     sampler: &mut ShadowSampler,
     counts: &mut RayCounts,
 ) -> VisibilityEstimate {
@@ -460,15 +464,29 @@ fn light_visibility(
     let scramble = sampler.key.hash(*sampler.next_dimension) as u32;
     *sampler.next_dimension += 1;
     let (disc_u, disc_v) = orthonormal_basis(light_direction);
-    let estimate = estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
-        let offset = disc_point(index, scramble) * light.radius;
+    let mut occluded_towards = |disc: glam::DVec2| {
+        let offset = disc * light.radius;
         let target = light.position + disc_u * offset.x + disc_v * offset.y;
         if point.side_towards(target - point.position) != side {
             return true;
         }
         let shadow_ray = point.spawn_ray_towards_from_side(target, side);
         world.occluded_with_hint(&shadow_ray, hint)
-    });
+    };
+    let estimate = match settings.sampling.budget {
+        // Under a noise target the shading point's rays adapt too: enough
+        // for this light's share of the pixel to meet the target.
+        SampleBudget::TargetNoise { noise, .. } => {
+            let share = contribution.max_element();
+            let target = if share > 0.0 { noise / share } else { f64::INFINITY };
+            estimate_visibility_to_target(ray_count, target, |replicate, index| {
+                occluded_towards(disc_point(index, replicate_scramble(scramble, replicate)))
+            })
+        }
+        _ => estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
+            occluded_towards(disc_point(index, scramble))
+        }),
+    };
     counts.shadow += u64::from(estimate.rays_cast);
     estimate
 }
