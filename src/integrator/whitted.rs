@@ -25,7 +25,8 @@ use super::RayCounts;
 use super::differentials::{self, OffsetHits};
 use super::media::MediumStack;
 use super::visibility::{
-    VisibilityEstimate, disc_point, estimate_visibility, estimate_visibility_to_target, replicate_scramble,
+    MIN_ADAPTIVE_SHADOW_RAYS, VisibilityEstimate, disc_point, estimate_visibility,
+    estimate_visibility_to_target, replicate_scramble,
 };
 use crate::accel::SurfaceHit;
 use crate::color::Color;
@@ -475,8 +476,9 @@ fn light_visibility(
     };
     let estimate = match settings.sampling.budget {
         // Under a noise target the shading point's rays adapt too: enough
-        // for this light's share of the pixel to meet the target.
-        SampleBudget::TargetNoise { noise, .. } => {
+        // for this light's share of the pixel to meet the target (with
+        // fewer rays than an adaptive query's first batch, all are cast).
+        SampleBudget::TargetNoise { noise, .. } if ray_count >= MIN_ADAPTIVE_SHADOW_RAYS => {
             let share = contribution.max_element();
             let target = if share > 0.0 { noise / share } else { f64::INFINITY };
             estimate_visibility_to_target(ray_count, target, |replicate, index| {
