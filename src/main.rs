@@ -234,7 +234,7 @@ struct OverrideArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// Ray-query accelerator: auto (a BVH above a handful of primitives),
-    /// bvh or linear. The image is the same with each.
+    /// bvh, linear or wide (the obvhs crate's 8-wide BVH). The image is the same with each.
     #[arg(long, value_parser = parse_accelerator, default_value = "auto")]
     accel: AcceleratorChoice,
 }
@@ -432,8 +432,9 @@ fn parse_accelerator(name: &str) -> Result<AcceleratorChoice, String> {
         "auto" => Ok(AcceleratorChoice::Auto),
         "bvh" => Ok(AcceleratorChoice::Bvh),
         "linear" => Ok(AcceleratorChoice::Linear),
+        "wide" => Ok(AcceleratorChoice::Wide),
         _ => Err(format!(
-            "unknown accelerator {name:?}; accelerators are auto, bvh, linear"
+            "unknown accelerator {name:?}; accelerators are auto, bvh, linear, wide"
         )),
     }
 }

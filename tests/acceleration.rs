@@ -48,8 +48,13 @@ fn bvh_and_linear_scan_render_every_gallery_scene_identically() {
         };
         let (linear, linear_name) = render_with(AcceleratorChoice::Linear);
         let (bvh, bvh_name) = render_with(AcceleratorChoice::Bvh);
-        assert_eq!((linear_name, bvh_name), ("linear", "bvh"));
+        let (wide, wide_name) = render_with(AcceleratorChoice::Wide);
+        assert_eq!((linear_name, bvh_name, wide_name), ("linear", "bvh", "wide"));
         assert!(linear.pixels == bvh.pixels, "{name}: the BVH changed the image");
+        assert!(
+            linear.pixels == wide.pixels,
+            "{name}: the wide BVH changed the image"
+        );
     }
 }
 
@@ -192,6 +197,7 @@ proptest! {
         let (text, flat) = random_scene(&mut generator, count, scale);
         let linear = with_accelerator(&text, AcceleratorChoice::Linear);
         let bvh = with_accelerator(&text, AcceleratorChoice::Bvh);
+        let wide = with_accelerator(&text, AcceleratorChoice::Wide);
         // The BVH reorders primitives, so hits are compared by the element
         // (the object in the file) they belong to.
         let key = |scene: &LoadedScene, hit: Option<rtx::accel::SurfaceHit>| {
@@ -202,6 +208,9 @@ proptest! {
             let got = key(&bvh, bvh.world.intersect(&ray));
             prop_assert_eq!(got, expected, "nearest hit of {:?} in {}", ray, text);
             prop_assert_eq!(bvh.world.occluded(&ray), linear.world.occluded(&ray), "any hit of {:?} in {}", ray, text);
+            let wide_hit = key(&wide, wide.world.intersect(&ray));
+            prop_assert_eq!(wide_hit, expected, "wide nearest hit of {:?} in {}", ray, text);
+            prop_assert_eq!(wide.world.occluded(&ray), linear.world.occluded(&ray), "wide any hit of {:?} in {}", ray, text);
         }
     }
 }

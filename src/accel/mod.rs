@@ -1,8 +1,9 @@
 //! Ray queries against the world's primitives: `intersect` (the nearest
 //! hit) and `occluded` (any hit, for shadow rays).
 //!
-//! Two accelerators answer them: the [`linear`] scan and the [`bvh`].
-//! Both return exactly the same hits, so the choice changes speed, never an
+//! Three accelerators answer them: the [`linear`] scan, the [`bvh`] and the
+//! [`wide`] tree of the `obvhs` crate.
+//! All return exactly the same hits, so the choice changes speed, never an
 //! image. [`AcceleratorChoice::Auto`] (the default) takes the BVH for
 //! scenes of more than [`LINEAR_SCAN_LIMIT`] bounded primitives, where it
 //! starts to pay (`docs/performance.md`). A new accelerator is a module here
@@ -14,6 +15,7 @@ pub mod bvh;
 pub mod linear;
 pub mod mesh;
 pub mod primitive;
+pub mod wide;
 
 pub use mesh::TriangleMesh;
 pub use primitive::{Primitive, PrimitiveShape, SurfaceHit};
@@ -24,6 +26,7 @@ use crate::geometry::ray::Ray;
 use crate::geometry::transform::Transform;
 use bvh::Bvh;
 use linear::LinearScan;
+use wide::WideBvh;
 
 /// What primitives refer to by index, stored once however many refer to
 /// it: transforms (one per object that has one), triangle meshes (one per
@@ -57,6 +60,8 @@ pub enum AcceleratorChoice {
     Auto,
     Linear,
     Bvh,
+    /// The `obvhs` crate's 8-wide BVH ([`wide`]).
+    Wide,
 }
 
 /// How the world answers ray queries.
@@ -68,12 +73,13 @@ pub enum Accelerator {
     /// Test every primitive.
     Linear(LinearScan),
     Bvh(Bvh),
+    Wide(Box<WideBvh>),
 }
 
 /// What building the accelerator did, for the summary line.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AcceleratorSummary {
-    /// `"linear"` or `"bvh"`.
+    /// `"linear"`, `"bvh"` or `"wide"`.
     pub name: &'static str,
     pub nodes: usize,
     pub memory_bytes: usize,
@@ -96,9 +102,19 @@ impl Accelerator {
         let use_bvh = match choice {
             AcceleratorChoice::Auto => bounded > LINEAR_SCAN_LIMIT,
             AcceleratorChoice::Linear => false,
-            AcceleratorChoice::Bvh => true,
+            AcceleratorChoice::Bvh | AcceleratorChoice::Wide => true,
         };
         let started = Instant::now();
+        if choice == AcceleratorChoice::Wide {
+            let wide = WideBvh::build(primitives, shared);
+            let summary = AcceleratorSummary {
+                name: "wide",
+                nodes: wide.node_count(),
+                memory_bytes: wide.memory_bytes(),
+                build_seconds: started.elapsed().as_secs_f64(),
+            };
+            return (Accelerator::Wide(Box::new(wide)), summary);
+        }
         if !use_bvh {
             let scan = LinearScan::build(primitives, shared);
             let summary = AcceleratorSummary {
@@ -141,6 +157,7 @@ impl Accelerator {
                 |index, limited| primitives[index as usize].nearest_hit(limited, shared),
                 |index| primitives[index as usize].element,
             ),
+            Accelerator::Wide(wide) => wide.nearest(primitives, shared, ray),
         }
     }
 
@@ -162,6 +179,7 @@ impl Accelerator {
                 |index| primitives[index as usize].nearest_hit(ray, shared).is_some(),
                 hint,
             ),
+            Accelerator::Wide(wide) => wide.any(primitives, shared, ray, hint),
         }
     }
 }

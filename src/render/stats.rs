@@ -176,10 +176,11 @@ impl fmt::Display for RenderStats {
                 self.meshes.instances
             )?;
         }
-        if self.accelerator.name == "bvh" {
+        if self.accelerator.name == "bvh" || self.accelerator.name == "wide" {
             write!(
                 f,
-                "; bvh: {} nodes, {:.1} KiB, built in {:.3} s",
+                "; {}: {} nodes, {:.1} KiB, built in {:.3} s",
+                self.accelerator.name,
                 self.accelerator.nodes,
                 self.accelerator.memory_bytes as f64 / 1024.0,
                 self.accelerator.build_seconds
