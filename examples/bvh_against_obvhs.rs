@@ -24,6 +24,7 @@ use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::ray::{Ray as Ray32, RayHit};
 use obvhs::{Boundable, BvhBuildParams};
 use rtx::accel::AcceleratorChoice;
+use rtx::accel::wide::{to_f32 as rounded, vector};
 use rtx::geometry::ray::Ray;
 use rtx::scene::{SceneOverrides, load_scene_file};
 
@@ -37,22 +38,6 @@ impl Boundable for BoundedPrimitive {
     fn aabb(&self) -> Aabb {
         self.0
     }
-}
-
-/// `x` as `f32`, rounded towards `-inf` (`up = false`) or `+inf`.
-fn rounded(x: f64, up: bool) -> f32 {
-    let y = x as f32;
-    if up && f64::from(y) < x {
-        y.next_up()
-    } else if !up && f64::from(y) > x {
-        y.next_down()
-    } else {
-        y
-    }
-}
-
-fn vector(v: glam::DVec3, up: bool) -> Vec3A {
-    Vec3A::new(rounded(v.x, up), rounded(v.y, up), rounded(v.z, up))
 }
 
 fn fastest(mut pass: impl FnMut() -> u64) -> (Duration, u64) {

@@ -70,7 +70,7 @@ impl Boundable for ItemBox {
 }
 
 /// `x` as `f32`, rounded down or up.
-fn to_f32(x: f64, up: bool) -> f32 {
+pub fn to_f32(x: f64, up: bool) -> f32 {
     let y = x as f32;
     if up && f64::from(y) < x {
         y.next_up()
@@ -81,7 +81,8 @@ fn to_f32(x: f64, up: bool) -> f32 {
     }
 }
 
-fn vector(v: DVec3, up: bool) -> Vec3A {
+/// `v` as an `obvhs` vector, each component rounded down or up.
+pub fn vector(v: DVec3, up: bool) -> Vec3A {
     Vec3A::new(to_f32(v.x, up), to_f32(v.y, up), to_f32(v.z, up))
 }
 

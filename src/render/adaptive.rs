@@ -23,7 +23,7 @@ use rayon::prelude::*;
 
 use super::{
     MAX_REPLICATES, PassResult, PixelEstimate, PixelMaps, PixelRect, REPLICATE_DIFFERENTIAL_SPACING,
-    RenderSettings, ReplicateSums, RowStats,
+    RenderSettings, ReplicateSums, RowStats, render_every_pixel,
 };
 use crate::color::Color;
 use crate::integrator::{NoObserver, TraceObserver, TraceScratch};
@@ -181,75 +181,42 @@ pub(super) fn render_to_target_noise(
         return None;
     }
     let first_error = |(x, y): (u32, u32)| first[(y - border.y) as usize].1[(x - border.x) as usize].1;
-    let width = area.width as usize;
-    let mut pixels = vec![Color::ZERO; width * area.height as usize];
-    let rows: Vec<(RowStats, Vec<(u32, f32)>)> = pixels
-        .par_chunks_mut(width)
-        .enumerate()
-        .map_init(TraceScratch::default, |scratch, (row, row_pixels)| {
-            let y = area.y + row as u32;
-            let mut stats = RowStats::default();
-            let mut row_maps = Vec::new();
-            if cancel.load(Ordering::Relaxed) {
-                return (stats, row_maps);
+    let mut pass = render_every_pixel(
+        area,
+        keep_maps,
+        on_row_done,
+        cancel,
+        &|position, scratch, stats| {
+            let (first_pass, first_error_of_pixel) =
+                first[(position.1 - border.y) as usize].1[(position.0 - border.x) as usize];
+            let own_above = first_error_of_pixel > noise;
+            let neighbour_above = neighbourhood(settings, position)
+                .filter(|&n| n != position)
+                .any(|n| first_error(n) > noise);
+            if own_above || neighbour_above {
+                pixel_to_target_noise(
+                    world,
+                    settings,
+                    position,
+                    noise,
+                    min_samples_per_pixel,
+                    neighbour_above,
+                    scratch,
+                    stats,
+                    &mut NoObserver,
+                )
+                .0
+            } else {
+                first_pass
             }
-            for (column, pixel) in row_pixels.iter_mut().enumerate() {
-                let position = (area.x + column as u32, y);
-                let (first_pass, first_error_of_pixel) =
-                    first[(y - border.y) as usize].1[(position.0 - border.x) as usize];
-                let own_above = first_error_of_pixel > noise;
-                let neighbour_above = neighbourhood(settings, position)
-                    .filter(|&n| n != position)
-                    .any(|n| first_error(n) > noise);
-                let estimate = if own_above || neighbour_above {
-                    pixel_to_target_noise(
-                        world,
-                        settings,
-                        position,
-                        noise,
-                        min_samples_per_pixel,
-                        neighbour_above,
-                        scratch,
-                        &mut stats,
-                        &mut NoObserver,
-                    )
-                    .0
-                } else {
-                    first_pass
-                };
-                stats.squared_standard_error += estimate.variance.element_sum();
-                stats.samples += u64::from(estimate.samples);
-                *pixel = estimate.color;
-                if keep_maps {
-                    row_maps.push((estimate.samples, estimate.standard_error() as f32));
-                }
-            }
-            on_row_done();
-            (stats, row_maps)
-        })
-        .collect();
-    if cancel.load(Ordering::Relaxed) {
-        return None;
-    }
-    let maps = keep_maps.then(|| PixelMaps {
-        width: area.width,
-        height: area.height,
-        samples: rows.iter().flat_map(|(_, m)| m.iter().map(|p| p.0)).collect(),
-        standard_error: rows.iter().flat_map(|(_, m)| m.iter().map(|p| p.1)).collect(),
-    });
-    let mut stats: Vec<RowStats> = rows.into_iter().map(|(stats, _)| stats).collect();
+        },
+    )?;
     // The first pass's rays were cast too (its samples are counted where a
     // pixel kept them): its counts go with the first row.
     for (first_stats, _) in &first {
-        stats[0].counts += first_stats.counts;
+        pass.rows[0].counts += first_stats.counts;
     }
-    Some(PassResult {
-        pixels,
-        rows: stats,
-        maps,
-        passes: None,
-        samples_per_pixel: None,
-    })
+    Some(pass)
 }
 
 /// Progressive passes over `area` while the next one is predicted to end

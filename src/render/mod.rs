@@ -210,8 +210,17 @@ pub fn render_image(
                 cancel,
             )
         }),
-        SampleBudget::Fixed => pool
-            .install(|| render_every_pixel(world, settings, area, options.pixel_maps, on_row_done, cancel)),
+        SampleBudget::Fixed => pool.install(|| {
+            render_every_pixel(
+                area,
+                options.pixel_maps,
+                on_row_done,
+                cancel,
+                &|(x, y), scratch, stats| {
+                    unfolded_pixel_estimate(world, settings, x, y, scratch, stats, &mut NoObserver)
+                },
+            )
+        }),
     };
     let Some(pass) = pass else {
         return Ok(None);
@@ -304,16 +313,18 @@ pub(crate) struct PassResult {
     pub samples_per_pixel: Option<u32>,
 }
 
-/// Every pixel of `area` computed to completion on its own (a fixed count
-/// or a noise target: both depend on the pixel's samples alone), in
-/// parallel rows.
-fn render_every_pixel(
-    world: &World,
-    settings: &RenderSettings,
+/// How one pixel is computed, with its rays counted in the row's stats.
+pub(crate) type PixelFunction<'a> =
+    dyn Fn((u32, u32), &mut TraceScratch, &mut RowStats) -> PixelEstimate + Sync + 'a;
+
+/// Every pixel of `area` computed by `estimate_one` on its own, in
+/// parallel rows; each estimate is folded into its row's stats here.
+pub(crate) fn render_every_pixel(
     area: PixelRect,
     keep_maps: bool,
     on_row_done: &(dyn Fn() + Sync),
     cancel: &AtomicBool,
+    estimate_one: &PixelFunction,
 ) -> Option<PassResult> {
     let width = area.width as usize;
     let mut pixels = vec![Color::ZERO; width * area.height as usize];
@@ -331,8 +342,9 @@ fn render_every_pixel(
                 row_maps.reserve_exact(width);
             }
             for (column, pixel) in row_pixels.iter_mut().enumerate() {
-                let x = area.x + column as u32;
-                let estimate = estimate_pixel(world, settings, x, y, scratch, &mut stats, &mut NoObserver);
+                let estimate = estimate_one((area.x + column as u32, y), scratch, &mut stats);
+                stats.squared_standard_error += estimate.variance.element_sum();
+                stats.samples += u64::from(estimate.samples);
                 *pixel = estimate.color;
                 if keep_maps {
                     row_maps.push((estimate.samples, estimate.standard_error() as f32));
@@ -431,7 +443,24 @@ pub fn estimate_pixel<O: TraceObserver>(
     stats: &mut RowStats,
     observer: &mut O,
 ) -> PixelEstimate {
-    let estimate = match settings.sampling.budget {
+    let estimate = unfolded_pixel_estimate(world, settings, x, y, scratch, stats, observer);
+    stats.squared_standard_error += estimate.variance.element_sum();
+    stats.samples += u64::from(estimate.samples);
+    estimate
+}
+
+/// [`estimate_pixel`] without folding the estimate into `stats` (its rays
+/// are counted there).
+fn unfolded_pixel_estimate<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+    observer: &mut O,
+) -> PixelEstimate {
+    match settings.sampling.budget {
         SampleBudget::TargetNoise {
             noise,
             min_samples_per_pixel,
@@ -458,10 +487,7 @@ pub fn estimate_pixel<O: TraceObserver>(
         SampleBudget::Fixed | SampleBudget::TimeBudget { .. } => {
             single_set_pixel(world, settings, x, y, scratch, stats, observer)
         }
-    };
-    stats.squared_standard_error += estimate.variance.element_sum();
-    stats.samples += u64::from(estimate.samples);
-    estimate
+    }
 }
 
 /// Each of n samples covers about 1/sqrt(n) of the pixel's width (pbrt's
