@@ -233,8 +233,9 @@ struct OverrideArgs {
     /// Override render.seed.
     #[arg(long)]
     seed: Option<u64>,
-    /// Ray-query accelerator: auto (a BVH above a handful of primitives),
-    /// bvh, linear or wide (the obvhs crate's 8-wide BVH). The image is the same with each.
+    /// Ray-query accelerator: auto (the linear scan up to 8 bounded primitives,
+    /// rtx's BVH up to 2,000, the wide tree above), bvh, linear or wide (the
+    /// obvhs crate's 8-wide BVH). The image is the same with each.
     #[arg(long, value_parser = parse_accelerator, default_value = "auto")]
     accel: AcceleratorChoice,
 }

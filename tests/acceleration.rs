@@ -229,3 +229,70 @@ fn soft_shadow_blocker_hint_does_not_change_the_answer() {
     assert!(hint.is_some());
     assert!(scene.world.occluded_with_hint(&blocked, &mut hint));
 }
+
+/// Spheres on a jittered grid, every tenth one a copy of its neighbour (equal
+/// Morton codes, which an unstable sort could order by thread count).
+fn many_spheres(count: usize) -> Vec<rtx::accel::Primitive> {
+    use rtx::accel::{Primitive, PrimitiveShape};
+    use rtx::geometry::shapes::{Shape, Sphere};
+    let mut generator = Generator(7);
+    let mut centers: Vec<DVec3> = Vec::with_capacity(count);
+    for index in 0..count {
+        let center = if index % 10 == 9 {
+            centers[index - 1]
+        } else {
+            let cell = DVec3::new(
+                (index % 100) as f64,
+                ((index / 100) % 100) as f64,
+                (index / 10_000) as f64,
+            );
+            cell + DVec3::new(
+                generator.range(0.0, 1.0),
+                generator.range(0.0, 1.0),
+                generator.range(0.0, 1.0),
+            ) * 0.5
+        };
+        centers.push(center);
+    }
+    centers
+        .iter()
+        .enumerate()
+        .map(|(index, &center)| {
+            let sphere = Shape::Sphere(Sphere { center, radius: 0.3 });
+            Primitive::new(PrimitiveShape::Single(sphere), None, (0, 0), index as u32, true)
+        })
+        .collect()
+}
+
+#[test]
+fn accelerators_build_the_same_tree_for_any_thread_count() {
+    // Large enough that both builds run their parallel paths (rtx's BVH
+    // splits above 16k primitives; obvhs's radix sort changes algorithm
+    // above 260k items).
+    let shared = rtx::accel::SharedGeometry::default();
+    let primitives = many_spheres(300_000);
+    let build = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a pool");
+        pool.install(|| {
+            let boxes: Vec<_> = primitives.iter().map(|p| p.world_bounds(&shared)).collect();
+            let bvh = rtx::accel::bvh::Bvh::build(boxes.into_iter());
+            let wide = rtx::accel::wide::WideBvh::build(&primitives, &shared).expect("a shallow tree");
+            (bvh, wide)
+        })
+    };
+    let one = build(1);
+    for threads in [2, 3, 8] {
+        let other = build(threads);
+        assert!(
+            one.0 == other.0,
+            "rtx's BVH differs between 1 and {threads} threads"
+        );
+        assert!(
+            one.1 == other.1,
+            "the wide tree differs between 1 and {threads} threads"
+        );
+    }
+}

@@ -4,9 +4,10 @@
 //! Three accelerators answer them: the [`linear`] scan, the [`bvh`] and the
 //! [`wide`] tree of the `obvhs` crate.
 //! All return exactly the same hits, so the choice changes speed, never an
-//! image. [`AcceleratorChoice::Auto`] (the default) takes the BVH for
-//! scenes of more than [`LINEAR_SCAN_LIMIT`] bounded primitives, where it
-//! starts to pay (`docs/performance.md`). A new accelerator is a module here
+//! image. [`AcceleratorChoice::Auto`] (the default) takes the linear scan
+//! up to [`LINEAR_SCAN_LIMIT`] bounded primitives, rtx's BVH below
+//! [`WIDE_TREE_MIN_PRIMITIVES`] and the wide tree from there on: where each
+//! starts to pay, measured in `docs/performance.md`. A new accelerator is a module here
 //! plus a variant of [`Accelerator`], and must return exactly the hits the
 //! linear scan returns. The folder depends on `geometry` only: it never sees
 //! materials or lights.
@@ -52,10 +53,16 @@ impl SharedGeometry {
 /// under [`AcceleratorChoice::Auto`].
 pub const LINEAR_SCAN_LIMIT: usize = 8;
 
+/// Scenes with at least this many bounded primitives use the [`wide`]
+/// tree under [`AcceleratorChoice::Auto`].
+pub const WIDE_TREE_MIN_PRIMITIVES: usize = 2_000;
+
 /// Which accelerator a world should use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum AcceleratorChoice {
-    /// The BVH above [`LINEAR_SCAN_LIMIT`] bounded primitives.
+    /// The linear scan up to [`LINEAR_SCAN_LIMIT`] bounded primitives, the
+    /// BVH below [`WIDE_TREE_MIN_PRIMITIVES`], the wide tree from there on
+    /// (rtx's BVH where the wide tree is too deep to traverse).
     #[default]
     Auto,
     Linear,
@@ -86,6 +93,16 @@ pub struct AcceleratorSummary {
     pub build_seconds: f64,
 }
 
+/// Puts `primitives` in `order` (`order[k]`: the primitive for position `k`;
+/// a permutation).
+fn permute(primitives: &mut Vec<Primitive>, order: &[u32]) {
+    let mut taken: Vec<Option<Primitive>> = std::mem::take(primitives).into_iter().map(Some).collect();
+    *primitives = order
+        .iter()
+        .map(|&index| taken[index as usize].take().expect("a permutation"))
+        .collect();
+}
+
 impl Accelerator {
     /// Builds the accelerator `choice` asks for over `primitives`, which
     /// it may reorder (the BVH puts each leaf's primitives together; ties
@@ -99,41 +116,45 @@ impl Accelerator {
             .iter()
             .filter(|p| p.shape.bounding_box(shared).is_some())
             .count();
-        let use_bvh = match choice {
-            AcceleratorChoice::Auto => bounded > LINEAR_SCAN_LIMIT,
-            AcceleratorChoice::Linear => false,
-            AcceleratorChoice::Bvh | AcceleratorChoice::Wide => true,
+        let wanted = match choice {
+            AcceleratorChoice::Auto if bounded <= LINEAR_SCAN_LIMIT => AcceleratorChoice::Linear,
+            AcceleratorChoice::Auto if bounded >= WIDE_TREE_MIN_PRIMITIVES => AcceleratorChoice::Wide,
+            AcceleratorChoice::Auto => AcceleratorChoice::Bvh,
+            other => other,
         };
         let started = Instant::now();
-        if choice == AcceleratorChoice::Wide {
-            let wide = WideBvh::build(primitives, shared);
-            let summary = AcceleratorSummary {
-                name: "wide",
-                nodes: wide.node_count(),
-                memory_bytes: wide.memory_bytes(),
-                build_seconds: started.elapsed().as_secs_f64(),
-            };
-            return (Accelerator::Wide(Box::new(wide)), summary);
-        }
-        if !use_bvh {
-            let scan = LinearScan::build(primitives, shared);
-            let summary = AcceleratorSummary {
-                name: "linear",
-                nodes: 0,
-                memory_bytes: scan.memory_bytes(),
-                build_seconds: started.elapsed().as_secs_f64(),
-            };
-            return (Accelerator::Linear(scan), summary);
+        let mut name = "bvh";
+        match wanted {
+            AcceleratorChoice::Wide => match WideBvh::build(primitives, shared) {
+                Some((wide, order)) => {
+                    permute(primitives, &order);
+                    let summary = AcceleratorSummary {
+                        name: "wide",
+                        nodes: wide.node_count(),
+                        memory_bytes: wide.memory_bytes(),
+                        build_seconds: started.elapsed().as_secs_f64(),
+                    };
+                    return (Accelerator::Wide(Box::new(wide)), summary);
+                }
+                None => name = "bvh (the wide tree was too deep to traverse)",
+            },
+            AcceleratorChoice::Linear => {
+                let scan = LinearScan::build(primitives, shared);
+                let summary = AcceleratorSummary {
+                    name: "linear",
+                    nodes: 0,
+                    memory_bytes: scan.memory_bytes(),
+                    build_seconds: started.elapsed().as_secs_f64(),
+                };
+                return (Accelerator::Linear(scan), summary);
+            }
+            AcceleratorChoice::Auto | AcceleratorChoice::Bvh => {}
         }
         let boxes: Vec<_> = primitives.iter().map(|p| p.world_bounds(shared)).collect();
         let (bvh, order) = Bvh::build(boxes.into_iter());
-        let mut taken: Vec<Option<Primitive>> = std::mem::take(primitives).into_iter().map(Some).collect();
-        *primitives = order
-            .iter()
-            .map(|&index| taken[index as usize].take().expect("a permutation"))
-            .collect();
+        permute(primitives, &order);
         let summary = AcceleratorSummary {
-            name: "bvh",
+            name,
             nodes: bvh.node_count(),
             memory_bytes: bvh.memory_bytes(),
             build_seconds: started.elapsed().as_secs_f64(),

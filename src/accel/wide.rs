@@ -23,6 +23,19 @@
 //! its origin; the traversal ray therefore starts at least a few times
 //! that before the scene's box (or before its own origin inside it).
 //!
+//! `obvhs` keeps its traversal stack in a fixed array of 32 entries and
+//! overwrites the last one when it is full, which would silently lose
+//! subtrees of a deeper tree. [`WideBvh::build`] therefore measures the
+//! tree's depth and declines a tree deeper than [`MAX_TRAVERSAL_DEPTH`]
+//! (the caller then uses rtx's own BVH).
+//!
+//! **Build.** `obvhs` builds in parallel (its `parallel` feature, on rayon).
+//! Its parallel steps keep their results in input order and its radix sort's
+//! algorithm depends on the input's length, not on the thread count, so the
+//! tree is the same for any number of threads; `tests/acceleration.rs`
+//! checks this. (The image would not change even if the tree did: every
+//! answer is the exact nearest hit with a fixed tie rule.)
+//!
 //! Unbounded primitives (planes) are tested after the tree, as in the BVH.
 
 use obvhs::aabb::Aabb;
@@ -30,7 +43,7 @@ use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::ray::{Ray as TraversalRay, RayHit};
 use obvhs::{Boundable, BvhBuildParams};
-use obvhs_glam::Vec3A;
+use obvhs_glam::{UVec2, Vec3A};
 
 use super::{Primitive, SharedGeometry};
 use crate::geometry::bounds::LARGEST_BOXED_COORDINATE;
@@ -46,14 +59,18 @@ pub const RELATIVE_PADDING: f64 = 4e-6;
 /// `cwbvh::node::EPSILON`, a fixed 1e-4 whatever the scene's scale).
 const OBVHS_NODE_MIN_DISTANCE: f64 = 1e-4;
 
-/// The tree, which primitive each of its items is, and the scene's box.
+/// Deepest tree the traversal may follow: one below `obvhs`'s fixed
+/// 32-entry stack (a traversal pushes at most one entry per level).
+pub const MAX_TRAVERSAL_DEPTH: usize = 31;
+
+/// The tree and the scene's box. The world's primitives are in the tree's
+/// leaf order: tree item `k` is primitive `k`, and the primitives from
+/// `first_unbounded` on have no finite box and are tested after the tree.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WideBvh {
     tree: CwBvh,
-    /// Primitive index of each tree item.
-    items: Vec<u32>,
-    /// Primitives without a finite box, tested after the tree.
-    unbounded: Vec<u32>,
+    first_unbounded: u32,
+    primitive_count: u32,
     /// The padded box around every item (`None` without items).
     scene: Option<(DVec3, DVec3)>,
     /// The absolute padding of every box.
@@ -105,9 +122,12 @@ fn slab_interval(ray: &Ray, (min, max): (DVec3, DVec3)) -> Option<(f64, f64)> {
 }
 
 impl WideBvh {
-    /// Builds the tree over `primitives` (in their order; nothing is
-    /// permuted). Single-threaded, so the tree is the same on every run.
-    pub fn build(primitives: &[Primitive], shared: &SharedGeometry) -> WideBvh {
+    /// Builds the tree over `primitives` and the order the world must put
+    /// them in (`order[k]` is the primitive that goes to position `k`: each
+    /// leaf's primitives together, then the unbounded ones), or `None` when
+    /// the tree would be deeper than [`MAX_TRAVERSAL_DEPTH`]. The same tree
+    /// for any thread count.
+    pub fn build(primitives: &[Primitive], shared: &SharedGeometry) -> Option<(WideBvh, Vec<u32>)> {
         let mut boxes = Vec::new();
         let mut items = Vec::new();
         let mut unbounded = Vec::new();
@@ -125,10 +145,11 @@ impl WideBvh {
             }
         }
         if boxes.is_empty() {
-            return WideBvh {
-                unbounded,
+            let wide = WideBvh {
+                primitive_count: unbounded.len() as u32,
                 ..WideBvh::default()
             };
+            return Some((wide, unbounded));
         }
         let magnitude = boxes
             .iter()
@@ -150,13 +171,28 @@ impl WideBvh {
             BvhBuildParams::medium_build(),
             &mut Default::default(),
         );
-        WideBvh {
+        if tree_depth(&tree) > MAX_TRAVERSAL_DEPTH || tree.primitive_indices.len() != items.len() {
+            return None;
+        }
+        let mut order: Vec<u32> = tree
+            .primitive_indices
+            .iter()
+            .map(|&item| items[item as usize])
+            .collect();
+        order.extend_from_slice(&unbounded);
+        // Tree item k is now primitive k: the index table is not needed.
+        let tree = CwBvh {
+            primitive_indices: Vec::new(),
+            ..tree
+        };
+        let wide = WideBvh {
             tree,
-            items,
-            unbounded,
+            first_unbounded: items.len() as u32,
+            primitive_count: order.len() as u32,
             scene: Some(scene),
             padding: pad.x,
-        }
+        };
+        Some((wide, order))
     }
 
     pub fn node_count(&self) -> usize {
@@ -165,8 +201,6 @@ impl WideBvh {
 
     pub fn memory_bytes(&self) -> usize {
         self.tree.nodes.len() * std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>()
-            + self.tree.primitive_indices.len() * 4
-            + (self.items.len() + self.unbounded.len()) * 4
     }
 
     /// The `f32` ray the traversal follows for `ray`, starting where it
@@ -222,7 +256,7 @@ impl WideBvh {
         if let Some((traversal, shift)) = self.traversal_ray(ray) {
             let mut hit = RayHit::none();
             self.tree.ray_traverse(traversal, &mut hit, |_, item| {
-                let index = self.items[self.tree.primitive_indices[item] as usize];
+                let index = item as u32;
                 let Some((t, part)) = primitives[index as usize].nearest_hit(&limited, shared) else {
                     return f32::INFINITY;
                 };
@@ -234,7 +268,7 @@ impl WideBvh {
                 to_f32(t - shift, true).next_up()
             });
         }
-        for &index in &self.unbounded {
+        for index in self.first_unbounded..self.primitive_count {
             if let Some((t, part)) = primitives[index as usize].nearest_hit(&limited, shared)
                 && better((t, part, index), &best)
             {
@@ -262,25 +296,27 @@ impl WideBvh {
         }
         let mut blocker = None;
         if let Some((traversal, _)) = self.traversal_ray(ray) {
-            let mut hit = RayHit::none();
-            self.tree.ray_traverse(traversal, &mut hit, |_, item| {
-                if blocker.is_some() {
-                    return f32::INFINITY;
+            let tree = &self.tree;
+            let mut state = tree.new_traversal(traversal.direction);
+            let mut node;
+            // The first blocker ends the traversal (`break` leaves the
+            // macro's loop).
+            obvhs::traverse!(
+                tree,
+                node,
+                state,
+                node.intersect_ray(&traversal, state.oct_inv4),
+                {
+                    let index = state.primitive_id;
+                    if Some(index) != *hint && blocks(index) {
+                        blocker = Some(index);
+                        break;
+                    }
                 }
-                let index = self.items[self.tree.primitive_indices[item] as usize];
-                if Some(index) != *hint && blocks(index) {
-                    blocker = Some(index);
-                    // Nothing further is needed: end the traversal's reach.
-                    return 0.0;
-                }
-                f32::INFINITY
-            });
+            );
         }
         if blocker.is_none() {
-            blocker = self
-                .unbounded
-                .iter()
-                .copied()
+            blocker = (self.first_unbounded..self.primitive_count)
                 .find(|&index| Some(index) != *hint && blocks(index));
         }
         if blocker.is_some() {
@@ -290,20 +326,48 @@ impl WideBvh {
     }
 }
 
+/// Levels from the root to the deepest node of `tree` (1: the root only).
+fn tree_depth(tree: &CwBvh) -> usize {
+    if tree.nodes.is_empty() {
+        return 0;
+    }
+    let mut deepest = 0;
+    let mut pending = vec![(0u32, 1usize)];
+    while let Some((index, depth)) = pending.pop() {
+        deepest = deepest.max(depth);
+        let node = &tree.nodes[index as usize];
+        // Interior children are stored together from `child_base_idx`.
+        for child in 0..node.imask.count_ones() {
+            pending.push((node.child_base_idx + child, depth + 1));
+        }
+    }
+    deepest
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::accel::PrimitiveShape;
     use crate::geometry::shapes::{Shape, Sphere};
 
-    fn sphere(center: DVec3, radius: f64) -> Primitive {
+    fn sphere(center: DVec3, radius: f64, element: u32) -> Primitive {
         Primitive::new(
             PrimitiveShape::Single(Shape::Sphere(Sphere { center, radius })),
             None,
             (0, 0),
-            0,
+            element,
             true,
         )
+    }
+
+    /// The tree over `primitives`, and the primitives in its order.
+    fn build_in_order(primitives: Vec<Primitive>, shared: &SharedGeometry) -> (WideBvh, Vec<Primitive>) {
+        let (wide, order) = WideBvh::build(&primitives, shared).expect("a shallow tree");
+        let ordered = order
+            .iter()
+            .map(|&index| primitives[index as usize].clone())
+            .collect();
+        (wide, ordered)
     }
 
     #[test]
@@ -311,13 +375,14 @@ mod tests {
         let shared = SharedGeometry::default();
         for count in [1usize, 2, 3, 9, 40] {
             let primitives: Vec<Primitive> = (0..count)
-                .map(|i| sphere(DVec3::new(i as f64 * 3.0, 0.0, 0.0), 1.0))
+                .map(|i| sphere(DVec3::new(i as f64 * 3.0, 0.0, 0.0), 1.0, i as u32))
                 .collect();
-            let wide = WideBvh::build(&primitives, &shared);
+            let (wide, primitives) = build_in_order(primitives, &shared);
             for i in 0..count {
                 let ray = Ray::new(DVec3::new(i as f64 * 3.0, 0.0, 10.0), DVec3::new(0.0, 0.0, -1.0));
                 let hit = wide.nearest(&primitives, &shared, &ray);
-                assert_eq!(hit.map(|h| h.2), Some(i as u32), "{count} spheres, ray at {i}");
+                let element = hit.map(|h| primitives[h.2 as usize].element);
+                assert_eq!(element, Some(i as u32), "{count} spheres, ray at {i}");
                 assert!(wide.any(&primitives, &shared, &ray, &mut None));
             }
         }
@@ -342,7 +407,7 @@ mod tests {
                     )
                 })
                 .collect();
-            let wide = WideBvh::build(&primitives, &shared);
+            let (wide, primitives) = build_in_order(primitives, &shared);
             for i in 0..count {
                 let ray = Ray::new(
                     DVec3::new(i as f64 * 3.0 + 0.1, 0.6, 0.7),
@@ -350,12 +415,43 @@ mod tests {
                 );
                 let hit = wide.nearest(&primitives, &shared, &ray);
                 assert_eq!(
-                    hit.map(|h| h.2),
+                    hit.map(|h| primitives[h.2 as usize].element),
                     Some(i as u32),
                     "{count} discs, ray at {i}: {:?}",
                     wide.scene
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_tree_deeper_than_the_traversal_stack_is_declined() {
+        // Spheres at geometric distances from the origin: every merge adds
+        // one sphere to the cluster of the smaller ones, so the tree is a
+        // chain about n / 9 levels deep.
+        let spheres = |count: usize| -> Vec<Primitive> {
+            (0..count)
+                .map(|i| {
+                    let x = 1.2f64.powi(i as i32 - count as i32 / 2);
+                    sphere(DVec3::new(x, 0.0, 0.0), x * 0.01, i as u32)
+                })
+                .collect()
+        };
+        let shared = SharedGeometry::default();
+        let (shallow, ordered) = build_in_order(spheres(200), &shared);
+        assert!(tree_depth(&shallow.tree) <= MAX_TRAVERSAL_DEPTH);
+        let ray = Ray::new(DVec3::new(1.0, 0.0, 1.0), -DVec3::Z);
+        assert_eq!(
+            shallow
+                .nearest(&ordered, &shared, &ray)
+                .map(|h| ordered[h.2 as usize].element),
+            Some(100)
+        );
+        let mut deep = spheres(400);
+        assert!(WideBvh::build(&deep, &shared).is_none());
+        let (accelerator, summary) =
+            crate::accel::Accelerator::build(crate::accel::AcceleratorChoice::Wide, &mut deep, &shared);
+        assert!(matches!(accelerator, crate::accel::Accelerator::Bvh(_)));
+        assert!(summary.name.contains("too deep"), "{}", summary.name);
     }
 }
