@@ -24,7 +24,7 @@ cargo build --release --quiet --bin rtx --example bench_scenes --example plot_sc
 out=target/bench
 scenes=$out/scenes
 mkdir -p "$scenes"
-./target/release/examples/bench_scenes "$scenes" "${sizes[@]}" 1 2 4 8 16 32 64 > /dev/null
+./target/release/examples/bench_scenes "$scenes" "${sizes[@]}" 1 2 4 8 16 32 64 300 1000 3000 10000 30000 > /dev/null
 
 have_povray=0
 if command -v povray > /dev/null; then have_povray=1; fi
@@ -34,8 +34,8 @@ field() { sed -E "s|.*$1.*|\\1|" <<< "$2"; }
 
 csv=$out/scaling.csv
 echo "n,rtx_build_s,rtx_render_s,rtx_rays_per_s,rtx_wall_s,rtx_rss_mb,povray_render_s,povray_rss_mb" > "$csv"
-echo "| spheres | rtx BVH build s | rtx render s | rtx Mrays/s | rtx wall s (load+build+render) | rtx RSS MB | POV-Ray render s | POV-Ray RSS MB | POV-Ray / rtx render |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| spheres | rtx tree (auto) | rtx tree build s | rtx render s | rtx Mrays/s | rtx wall s (load+build+render) | rtx RSS MB | POV-Ray render s | POV-Ray RSS MB | POV-Ray / rtx render |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
 for n in "${sizes[@]}"; do
   scene=$scenes/many_spheres_$n.ron
   summary=$(/usr/bin/time -f "TIME %e %M" ./target/release/rtx render "$scene" -o "$out/rtx_$n.png" 2>&1)
@@ -45,6 +45,7 @@ for n in "${sizes[@]}"; do
   render=$(field '; ([0-9.]+) s, [0-9.]+ Mrays/s' "$stats")
   mrays=$(field ' ([0-9.]+) Mrays/s' "$stats")
   build=$(grep -q 'built in' <<< "$stats" && field 'built in ([0-9.]+) s' "$stats" || echo 0)
+  tree=$(grep -oE '; (linear|bvh|wide)[^:;]*:' <<< "$stats" | head -1 | sed -E 's/^; //; s/:$//')
   pov_render="-"; pov_rss="-"; ratio="-"
   if [ "$have_povray" = 1 ]; then
     pov=$(/usr/bin/time -f "TIME %e %M" povray "+I$scenes/many_spheres_$n.pov" "+O$out/povray_$n.png" +FN +W640 +H480 -D +WT2 File_Gamma=1.0 -A 2>&1)
@@ -53,7 +54,7 @@ for n in "${sizes[@]}"; do
     ratio=$(awk -v p="$pov_render" -v r="$render" 'BEGIN { printf "%.2f", p / r }')
   fi
   echo "$n,$build,$render,$(awk -v m="$mrays" 'BEGIN { print m * 1e6 }'),$wall,$rss,$pov_render,$pov_rss" >> "$csv"
-  echo "| $n | $build | $render | $mrays | $wall | $rss | $pov_render | $pov_rss | $ratio |"
+  echo "| $n | $tree | $build | $render | $mrays | $wall | $rss | $pov_render | $pov_rss | $ratio |"
 done
 
 echo
@@ -74,6 +75,16 @@ fastest() {
 for n in 1 2 4 8 16 32 64; do
   scene=$scenes/many_spheres_$n.ron
   echo "| $n | $(fastest "$scene" linear) | $(fastest "$scene" bvh) |"
+done
+
+echo
+echo "Where the wide tree starts to pay (render s, fastest of 3):"
+echo
+echo "| spheres | BVH | wide |"
+echo "|---|---|---|"
+for n in 64 300 1000 3000 10000 30000; do
+  scene=$scenes/many_spheres_$n.ron
+  echo "| $n | $(fastest "$scene" bvh) | $(fastest "$scene" wide) |"
 done
 
 ./target/release/examples/plot_scaling "$csv" "$out/scaling.png"
