@@ -18,6 +18,7 @@
 //! too, so the report's early exit, which looks only at the first 15 or 40
 //! rays, sees points spread over the whole disc rather than one corner of it.
 
+use crate::geometry::math::sin_cos_within_quarter_pi;
 use glam::DVec2;
 
 /// How pixel sample positions are chosen.
@@ -246,8 +247,17 @@ fn sobol_dimension_0(index: u32) -> u32 {
 }
 
 /// Sobol dimension 1 as a 32-bit fraction: direction numbers
-/// `v[0] = 2^31`, `v[i] = v[i-1] ^ (v[i-1] >> 1)`.
-fn sobol_dimension_1(mut index: u32) -> u32 {
+/// `v[0] = 2^31`, `v[i] = v[i-1] ^ (v[i-1] >> 1)`. The first
+/// [`SOBOL_TABLE_SIZE`] values come from a table built at compile time (a
+/// soft shadow asks for the same prefix at every shading point).
+fn sobol_dimension_1(index: u32) -> u32 {
+    match SOBOL_DIMENSION_1_TABLE.get(index as usize) {
+        Some(&value) => value,
+        None => sobol_dimension_1_by_bits(index),
+    }
+}
+
+const fn sobol_dimension_1_by_bits(mut index: u32) -> u32 {
     let mut result = 0u32;
     let mut direction = 1u32 << 31;
     while index != 0 {
@@ -259,6 +269,20 @@ fn sobol_dimension_1(mut index: u32) -> u32 {
     }
     result
 }
+
+/// Points of Sobol dimension 1 kept in [`SOBOL_DIMENSION_1_TABLE`]: every
+/// count of shadow rays up to 1024, and the first 1024 samples of a pixel.
+pub const SOBOL_TABLE_SIZE: usize = 1024;
+
+static SOBOL_DIMENSION_1_TABLE: [u32; SOBOL_TABLE_SIZE] = {
+    let mut table = [0u32; SOBOL_TABLE_SIZE];
+    let mut index = 0;
+    while index < SOBOL_TABLE_SIZE {
+        table[index] = sobol_dimension_1_by_bits(index as u32);
+        index += 1;
+    }
+    table
+};
 
 /// Laine-Karras style hash that is a nested uniform scramble when applied to
 /// bit-reversed values.
@@ -279,12 +303,33 @@ pub fn owen_scramble(x: u32, seed: u32) -> u32 {
 
 /// Point `index` of the Owen-scrambled 2-D Sobol sequence, in [0, 1)^2.
 pub fn sobol_owen_2d(index: u32, seed: u32) -> DVec2 {
-    let seed_x = mix64(u64::from(seed)) as u32;
-    let seed_y = (mix64(u64::from(seed) ^ 0x5851_f42d_4c95_7f2d) >> 32) as u32;
-    DVec2::new(
-        unit_from_u32(owen_scramble(sobol_dimension_0(index), seed_x)),
-        unit_from_u32(owen_scramble(sobol_dimension_1(index), seed_y)),
-    )
+    OwenScrambledSobol::new(seed).point(index)
+}
+
+/// One Owen scramble of the 2-D Sobol sequence: the per-dimension seeds
+/// are mixed once, for all the points a query draws from it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OwenScrambledSobol {
+    seed_x: u32,
+    seed_y: u32,
+}
+
+impl OwenScrambledSobol {
+    pub fn new(seed: u32) -> OwenScrambledSobol {
+        OwenScrambledSobol {
+            seed_x: mix64(u64::from(seed)) as u32,
+            seed_y: (mix64(u64::from(seed) ^ 0x5851_f42d_4c95_7f2d) >> 32) as u32,
+        }
+    }
+
+    /// Point `index`, in [0, 1)^2.
+    #[inline]
+    pub fn point(&self, index: u32) -> DVec2 {
+        DVec2::new(
+            unit_from_u32(owen_scramble(sobol_dimension_0(index), self.seed_x)),
+            unit_from_u32(owen_scramble(sobol_dimension_1(index), self.seed_y)),
+        )
+    }
 }
 
 /// Area-preserving map from the unit square to the unit disc (Shirley and
@@ -294,15 +339,16 @@ pub fn concentric_disc(u: DVec2) -> DVec2 {
     if offset == DVec2::ZERO {
         return DVec2::ZERO;
     }
-    let (radius, angle) = if offset.x.abs() > offset.y.abs() {
-        (offset.x, std::f64::consts::FRAC_PI_4 * (offset.y / offset.x))
+    // The angle is pi/4 (y/x) in the left and right quarters, and pi/2 -
+    // pi/4 (x/y) in the others, whose cosine and sine are the sine and
+    // cosine of pi/4 (x/y): either way an angle within pi/4 of zero.
+    if offset.x.abs() > offset.y.abs() {
+        let (sine, cosine) = sin_cos_within_quarter_pi(std::f64::consts::FRAC_PI_4 * (offset.y / offset.x));
+        DVec2::new(cosine, sine) * offset.x
     } else {
-        (
-            offset.y,
-            std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4 * (offset.x / offset.y),
-        )
-    };
-    DVec2::new(angle.cos(), angle.sin()) * radius
+        let (sine, cosine) = sin_cos_within_quarter_pi(std::f64::consts::FRAC_PI_4 * (offset.x / offset.y));
+        DVec2::new(sine, cosine) * offset.y
+    }
 }
 
 #[cfg(test)]

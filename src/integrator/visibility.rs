@@ -15,12 +15,28 @@
 
 use glam::DVec2;
 
-use crate::sampling::{concentric_disc, sobol_owen_2d};
+use crate::sampling::{OwenScrambledSobol, concentric_disc};
 
-/// Point `index` of the soft-shadow disc pattern with `scramble`, on the
-/// unit disc: the one point set every soft shadow uses.
+/// The soft-shadow disc pattern with one scramble: the one point set every
+/// soft shadow uses, on the unit disc.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DiscPoints(OwenScrambledSobol);
+
+impl DiscPoints {
+    pub fn new(scramble: u32) -> DiscPoints {
+        DiscPoints(OwenScrambledSobol::new(scramble))
+    }
+
+    /// Point `index` of the pattern.
+    #[inline]
+    pub fn point(&self, index: u32) -> DVec2 {
+        concentric_disc(self.0.point(index))
+    }
+}
+
+/// Point `index` of the soft-shadow disc pattern with `scramble`.
 pub fn disc_point(index: u32, scramble: u32) -> DVec2 {
-    concentric_disc(sobol_owen_2d(index, scramble))
+    DiscPoints::new(scramble).point(index)
 }
 
 /// Rays after which an all-unoccluded start ends the estimate as lit.

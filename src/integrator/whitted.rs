@@ -25,8 +25,8 @@ use super::RayCounts;
 use super::differentials::{self, OffsetHits};
 use super::media::MediumStack;
 use super::visibility::{
-    MIN_ADAPTIVE_SHADOW_RAYS, VisibilityEstimate, disc_point, estimate_visibility,
-    estimate_visibility_to_target, replicate_scramble,
+    ADAPTIVE_SHADOW_REPLICATES, DiscPoints, MIN_ADAPTIVE_SHADOW_RAYS, VisibilityEstimate,
+    estimate_visibility, estimate_visibility_to_target, replicate_scramble,
 };
 use crate::accel::SurfaceHit;
 use crate::color::Color;
@@ -481,13 +481,20 @@ fn light_visibility(
         SampleBudget::TargetNoise { noise, .. } if ray_count >= MIN_ADAPTIVE_SHADOW_RAYS => {
             let share = contribution.max_element();
             let target = if share > 0.0 { noise / share } else { f64::INFINITY };
+            let patterns: [DiscPoints; ADAPTIVE_SHADOW_REPLICATES as usize] =
+                std::array::from_fn(|replicate| {
+                    DiscPoints::new(replicate_scramble(scramble, replicate as u32))
+                });
             estimate_visibility_to_target(ray_count, target, |replicate, index| {
-                occluded_towards(disc_point(index, replicate_scramble(scramble, replicate)))
+                occluded_towards(patterns[replicate as usize].point(index))
             })
         }
-        _ => estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
-            occluded_towards(disc_point(index, scramble))
-        }),
+        _ => {
+            let pattern = DiscPoints::new(scramble);
+            estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
+                occluded_towards(pattern.point(index))
+            })
+        }
     };
     counts.shadow += u64::from(estimate.rays_cast);
     estimate
