@@ -47,6 +47,8 @@ pub fn orthonormal_basis(normal: DVec3) -> (DVec3, DVec3) {
 /// range reduction on this interval. The concentric disc map only ever asks
 /// for angles in it, and a polynomial there costs a fraction of libm's
 /// general `sin_cos` (which reduces the argument and branches on its size).
+// The coefficients are written as fdlibm prints them, past f64 precision.
+#[allow(clippy::excessive_precision)]
 #[inline]
 pub fn sin_cos_within_quarter_pi(x: f64) -> (f64, f64) {
     debug_assert!(x.abs() <= std::f64::consts::FRAC_PI_4 * (1.0 + 1e-15));
