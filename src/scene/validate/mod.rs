@@ -315,7 +315,7 @@ impl Validator<'_> {
         let materials = materials.into_built();
         let needs_footprints = materials
             .iter()
-            .any(|m| m.texture.as_ref().is_some_and(|t| t.pattern.uses_footprint()));
+            .any(|m| m.texture.as_ref().is_some_and(|t| t.uses_footprint()));
         let world = World {
             background,
             ambient,

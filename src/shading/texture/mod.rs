@@ -122,6 +122,11 @@ impl Texture {
         self.transformed_difference(uv) + self.offset
     }
 
+    /// Whether lookups need the ray's footprint.
+    pub fn uses_footprint(&self) -> bool {
+        self.pattern.uses_footprint()
+    }
+
     /// The linear colour at surface coordinates `uv`, filtered over
     /// `footprint` (in surface coordinates) where the filter uses one.
     pub fn evaluate(&self, uv: DVec2, footprint: Option<&UvFootprint>, images: &[ImageTexture]) -> Color {
