@@ -4,7 +4,9 @@
 # both with 2 threads at 640x480, in one run on one machine. Prints render
 # seconds and rays/s for each, and POV-Ray's time over rtx's (the speed-up).
 # rtx's time is its render (after loading); POV-Ray's is its Trace Time.
-# Each is the fastest of 3 runs.
+# Each is the fastest of 3 runs. rtx also renders each scene twice on one
+# thread: the last column is its one-thread time over its two-thread time
+# (the fastest of each).
 #
 #   bash benches/peers.sh
 # POV-Ray is `apt-get install povray`. Mitsuba 3 is not run by this script.
@@ -19,8 +21,8 @@ command -v povray > /dev/null && have_povray=1
 [ "$have_povray" = 1 ] || echo "POV-Ray is not installed (apt-get install povray): rtx only"
 
 fastest() { sort -g | head -n 1; }
-echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx |"
-echo "|---|---|---|---|---|---|"
+echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx | rtx 1 thread s | rtx 1 thread / 2 threads |"
+echo "|---|---|---|---|---|---|---|---|"
 for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 glass__spp16 hyperboloid__spp16; do
   rtx_s=() rtx_m=""
   for _ in 1 2 3; do
@@ -29,6 +31,13 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
     rtx_m=$(sed -E 's|.* ([0-9.]+) Mrays/s.*|\1|' <<< "$line")
   done
   rtx_best=$(printf '%s\n' "${rtx_s[@]}" | fastest)
+  one_s=()
+  for _ in 1 2; do
+    line=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx1.png" --threads 1)
+    one_s+=("$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' <<< "$line")")
+  done
+  one_best=$(printf '%s\n' "${one_s[@]}" | fastest)
+  scaling=$(awk -v o="$one_best" -v t="$rtx_best" 'BEGIN { printf "%.2f", o / t }')
   rays=$(awk -v s="${rtx_s[2]}" -v m="$rtx_m" 'BEGIN { print s * m }')
   rtx_rate=$(awk -v r="$rays" -v s="$rtx_best" 'BEGIN { printf "%.2f", r / s }')
   pov_best="-" pov_rate="-" ratio="-"
@@ -45,5 +54,5 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
     pov_rate=$(awk -v r="$pov_rays" -v s="$pov_best" 'BEGIN { printf "%.2f", r / s / 1e6 }')
     ratio=$(awk -v p="$pov_best" -v r="$rtx_best" 'BEGIN { printf "%.2f", p / r }')
   fi
-  echo "| $name | $rtx_best | $rtx_rate | $pov_best | $pov_rate | $ratio |"
+  echo "| $name | $rtx_best | $rtx_rate | $pov_best | $pov_rate | $ratio | $one_best | $scaling |"
 done

@@ -257,7 +257,12 @@ pub fn trace_camera_ray_observed<O: TraceObserver>(
         // materials of a scene that has one skip the texture lookups).
         let footprint = offsets
             .as_ref()
-            .filter(|_| material.texture.as_ref().is_some_and(|texture| texture.uses_footprint()))
+            .filter(|_| {
+                material
+                    .texture
+                    .as_ref()
+                    .is_some_and(|texture| texture.uses_footprint())
+            })
             .map(|offsets| differentials::uv_footprint(world, &hit, offsets));
         let factor = weight * world.base_color(&hit, material, footprint.as_ref());
         if O::ACTIVE {
