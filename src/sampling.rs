@@ -272,7 +272,7 @@ const fn sobol_dimension_1_by_bits(mut index: u32) -> u32 {
 
 /// Points of Sobol dimension 1 kept in [`SOBOL_DIMENSION_1_TABLE`]: every
 /// count of shadow rays up to 1024, and the first 1024 samples of a pixel.
-pub const SOBOL_TABLE_SIZE: usize = 1024;
+const SOBOL_TABLE_SIZE: usize = 1024;
 
 static SOBOL_DIMENSION_1_TABLE: [u32; SOBOL_TABLE_SIZE] = {
     let mut table = [0u32; SOBOL_TABLE_SIZE];
