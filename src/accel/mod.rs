@@ -7,9 +7,9 @@
 //! image. [`AcceleratorChoice::Auto`] (the default) takes the linear scan
 //! up to [`LINEAR_SCAN_LIMIT`] bounded primitives, rtx's BVH below
 //! [`WIDE_TREE_MIN_PRIMITIVES`] and the wide tree from there on: where each
-//! starts to pay, measured in `docs/performance.md`. A new accelerator is a module here
-//! plus a variant of [`Accelerator`], and must return exactly the hits the
-//! linear scan returns. The folder depends on `geometry` only: it never sees
+//! starts to pay, measured in `docs/performance.md`. A new accelerator is a
+//! module here plus a variant of [`Accelerator`], and must return exactly
+//! the hits the linear scan returns. The folder depends on `geometry` only: it never sees
 //! materials or lights.
 
 pub mod bvh;
