@@ -27,7 +27,7 @@ impl LinearScan {
         self.bounds.len() * std::mem::size_of::<Option<BoundingSphere>>()
     }
 
-    #[inline]
+    #[inline(always)]
     fn hit(
         &self,
         index: usize,
@@ -35,7 +35,9 @@ impl LinearScan {
         shared: &SharedGeometry,
         ray: &Ray,
     ) -> Option<(f64, u32)> {
-        if let Some(Some(bound)) = self.bounds.get(index)
+        // Only transformed primitives have a bounding sphere.
+        if primitive.transform.is_some()
+            && let Some(Some(bound)) = self.bounds.get(index)
             && !bound.may_hit(ray)
         {
             return None;

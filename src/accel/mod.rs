@@ -19,7 +19,7 @@ pub mod primitive;
 pub mod wide;
 
 pub use mesh::TriangleMesh;
-pub use primitive::{Primitive, PrimitiveShape, SurfaceHit};
+pub use primitive::{CappedHyperboloid, Primitive, PrimitiveShape, SurfaceHit};
 
 use std::time::Instant;
 

@@ -29,13 +29,32 @@ pub enum PrimitiveShape {
     Single(Shape),
     /// The report's compound hyperboloid: the surface (part 0) closed by a
     /// bottom cap at `y_min` (part 1) and a top cap at `y_max` (part 2).
-    CappedHyperboloid(HyperboloidSurface),
+    CappedHyperboloid(CappedHyperboloid),
     /// An instance of a triangle mesh (an index into the shared meshes);
     /// the part is the triangle.
     Mesh(u32),
 }
 
 /// Part numbers of a capped hyperboloid.
+/// The compound hyperboloid's parts, with its discs' radii kept so that
+/// the discs every ray tests cost no square root to build.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CappedHyperboloid {
+    pub surface: HyperboloidSurface,
+    pub bottom_radius: f64,
+    pub top_radius: f64,
+}
+
+impl CappedHyperboloid {
+    pub fn new(surface: HyperboloidSurface) -> CappedHyperboloid {
+        CappedHyperboloid {
+            surface,
+            bottom_radius: surface.radius_at(surface.y_min),
+            top_radius: surface.radius_at(surface.y_max),
+        }
+    }
+}
+
 pub const SURFACE_PART: u32 = 0;
 pub const BOTTOM_CAP_PART: u32 = 1;
 pub const TOP_CAP_PART: u32 = 2;
@@ -61,17 +80,17 @@ impl PrimitiveShape {
                 point: DVec3::ZERO,
                 normal: DVec3::Y,
             }),
-            PrimitiveShape::CappedHyperboloid(surface) => match part {
-                SURFACE_PART => Shape::HyperboloidSurface(*surface),
+            PrimitiveShape::CappedHyperboloid(capped) => match part {
+                SURFACE_PART => Shape::HyperboloidSurface(capped.surface),
                 BOTTOM_CAP_PART => Shape::Disc(Disc {
-                    center: DVec3::new(0.0, surface.y_min, 0.0),
+                    center: DVec3::new(0.0, capped.surface.y_min, 0.0),
                     normal: -DVec3::Y,
-                    radius: surface.radius_at(surface.y_min),
+                    radius: capped.bottom_radius,
                 }),
                 _ => Shape::Disc(Disc {
-                    center: DVec3::new(0.0, surface.y_max, 0.0),
+                    center: DVec3::new(0.0, capped.surface.y_max, 0.0),
                     normal: DVec3::Y,
-                    radius: surface.radius_at(surface.y_max),
+                    radius: capped.top_radius,
                 }),
             },
         }
@@ -104,8 +123,8 @@ impl PrimitiveShape {
     pub fn bounding_sphere(&self, shared: &SharedGeometry) -> Option<(DVec3, f64)> {
         match self {
             PrimitiveShape::Single(shape) => shape.bounding_sphere(),
-            PrimitiveShape::CappedHyperboloid(surface) => {
-                Shape::HyperboloidSurface(*surface).bounding_sphere()
+            PrimitiveShape::CappedHyperboloid(capped) => {
+                Shape::HyperboloidSurface(capped.surface).bounding_sphere()
             }
             PrimitiveShape::Mesh(_) => {
                 let (min, max) = self.bounding_box(shared)?;
@@ -119,7 +138,9 @@ impl PrimitiveShape {
     pub fn bounding_box(&self, shared: &SharedGeometry) -> Option<(DVec3, DVec3)> {
         match self {
             PrimitiveShape::Single(shape) => shape.bounding_box(),
-            PrimitiveShape::CappedHyperboloid(surface) => Shape::HyperboloidSurface(*surface).bounding_box(),
+            PrimitiveShape::CappedHyperboloid(capped) => {
+                Shape::HyperboloidSurface(capped.surface).bounding_box()
+            }
             PrimitiveShape::Mesh(mesh) => shared.meshes[*mesh as usize].bounds(),
         }
     }
@@ -217,8 +238,24 @@ impl Primitive {
 
     /// The nearest `(t, part)` in `(0, ray.t_max)` where the world-space
     /// ray meets the primitive.
-    #[inline]
+    #[inline(always)]
     pub fn nearest_hit(&self, ray: &Ray, shared: &SharedGeometry) -> Option<(f64, u32)> {
+        // The common case (one shape, placed in world space) inlined into
+        // the accelerators' loops; the rest behind one call.
+        match (self.transform, &self.shape) {
+            (None, PrimitiveShape::Single(shape)) => {
+                shape.nearest_hit_distance(ray).map(|t| (t, SURFACE_PART))
+            }
+            _ => self.nearest_hit_through_transform_or_parts(ray, shared),
+        }
+    }
+
+    #[inline(never)]
+    fn nearest_hit_through_transform_or_parts(
+        &self,
+        ray: &Ray,
+        shared: &SharedGeometry,
+    ) -> Option<(f64, u32)> {
         match self.transform(shared) {
             None => self.shape.nearest_hit(ray, shared),
             Some(transform) => self.shape.nearest_hit(&transform.ray_to_object(ray), shared),

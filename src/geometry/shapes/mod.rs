@@ -32,8 +32,21 @@ pub enum Shape {
 
 impl Shape {
     /// The smallest `t` in `(0, ray.t_max)` where the ray meets the shape.
-    #[inline]
+    ///
+    /// The sphere and plane tests are short and inlined into the
+    /// accelerators' loops; the longer ones stay behind one call, so that
+    /// inlining this dispatch does not bloat every loop that tests shapes.
+    #[inline(always)]
     pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
+        match self {
+            Shape::Sphere(s) => s.nearest_hit_distance(ray),
+            Shape::Plane(s) => s.nearest_hit_distance(ray),
+            _ => self.nearest_hit_distance_of_longer_tests(ray),
+        }
+    }
+
+    #[inline(never)]
+    fn nearest_hit_distance_of_longer_tests(&self, ray: &Ray) -> Option<f64> {
         match self {
             Shape::Sphere(s) => s.nearest_hit_distance(ray),
             Shape::Plane(s) => s.nearest_hit_distance(ray),
@@ -132,7 +145,7 @@ impl Shape {
 
 /// The intersection of a ray with the plane through `point` with unit
 /// `normal`: the parameter, or `None` when the ray is parallel to it.
-#[inline]
+#[inline(always)]
 pub(crate) fn plane_hit_parameter(ray: &Ray, point: glam::DVec3, normal: glam::DVec3) -> Option<f64> {
     let denominator = normal.dot(ray.direction);
     if denominator == 0.0 {

@@ -13,7 +13,7 @@ pub struct Plane {
 }
 
 impl Plane {
-    #[inline]
+    #[inline(always)]
     pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
         plane_hit_parameter(ray, self.point, self.normal)
     }

@@ -18,18 +18,24 @@ impl Sphere {
     /// equal form `a (r^2 - |l|^2)`, where `l = f - (h/a) d` is the offset
     /// of the closest approach from the centre, does not
     /// (Haines et al., Ray Tracing Gems, ch. 7).
-    #[inline]
+    #[inline(always)]
     pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
         let f = ray.origin - self.center;
         let d = ray.direction;
         let a = d.length_squared();
         let h = f.dot(d);
+        let c = f.length_squared() - self.radius * self.radius;
+        // From outside (c > 0) and moving away (h > 0) both roots are
+        // negative: the roots below would reject them too, at the cost of
+        // three divisions and a square root. Most rays miss most spheres.
+        if c > 0.0 && h > 0.0 {
+            return None;
+        }
         let closest_offset_squared = (f - d * (h / a)).length_squared();
         let discriminant = a * (self.radius * self.radius - closest_offset_squared);
         if discriminant < 0.0 {
             return None;
         }
-        let c = f.length_squared() - self.radius * self.radius;
         nearest_root_in_range(quadratic_roots(a, h, c, discriminant), ray.t_max)
     }
 

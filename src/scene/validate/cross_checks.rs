@@ -98,7 +98,8 @@ fn place_in_opaque_solid(world: &World, point: DVec3) -> Option<(usize, Place)> 
                     let depth = s.radius - (local - s.center).length();
                     classify(depth, bound)
                 }
-                PrimitiveShape::CappedHyperboloid(h) => {
+                PrimitiveShape::CappedHyperboloid(capped) => {
+                    let h = capped.surface;
                     let radial = local.x.hypot(local.z);
                     let bound = position_error_bound(max_abs_component(local) + h.radius_at(local.y));
                     // Depth below the nearest boundary: either cap or the wall.

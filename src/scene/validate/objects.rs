@@ -4,7 +4,7 @@
 
 use super::materials::MaterialTable;
 use super::{MAX_GROUP_DEPTH, PathText, Validator, field};
-use crate::accel::{Primitive, PrimitiveShape};
+use crate::accel::{CappedHyperboloid, Primitive, PrimitiveShape};
 use crate::geometry::shapes::{Disc, HyperboloidSurface, Plane, Rectangle, Shape, Sphere};
 use crate::geometry::transform::Transform;
 use crate::scene::assets::AssetRequests;
@@ -166,7 +166,11 @@ impl Validator<'_> {
                         ),
                         None => material,
                     };
-                    Some((PrimitiveShape::CappedHyperboloid(surface), true, cap_material))
+                    Some((
+                        PrimitiveShape::CappedHyperboloid(CappedHyperboloid::new(surface)),
+                        true,
+                        cap_material,
+                    ))
                 } else {
                     let shape = PrimitiveShape::Single(Shape::HyperboloidSurface(surface));
                     Some((shape, false, material))
