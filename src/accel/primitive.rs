@@ -76,10 +76,9 @@ impl PrimitiveShape {
     pub fn part(&self, part: u32) -> Shape {
         match self {
             PrimitiveShape::Single(shape) => *shape,
-            PrimitiveShape::Mesh(_) => Shape::Plane(crate::geometry::shapes::Plane {
-                point: DVec3::ZERO,
-                normal: DVec3::Y,
-            }),
+            PrimitiveShape::Mesh(_) => {
+                Shape::Plane(crate::geometry::shapes::Plane::new(DVec3::ZERO, DVec3::Y))
+            }
             PrimitiveShape::CappedHyperboloid(capped) => match part {
                 SURFACE_PART => Shape::HyperboloidSurface(capped.surface),
                 BOTTOM_CAP_PART => Shape::Disc(Disc {

@@ -79,6 +79,55 @@ pub fn sin_cos_within_quarter_pi(x: f64) -> (f64, f64) {
     (sine, cosine)
 }
 
+/// `x.floor()`, bit for bit (signed zeros, infinities and NaN included),
+/// without the library call that baseline x86-64 makes for it: SSE2 has no
+/// rounding instruction, and textures floor in every lookup.
+#[inline]
+pub fn floor(x: f64) -> f64 {
+    // From 2^52 up every double is an integer; NaN and infinities too
+    // fail the comparison and come back unchanged.
+    const INTEGERS_FROM: f64 = 4_503_599_627_370_496.0;
+    if !(x.abs() < INTEGERS_FROM) {
+        return x;
+    }
+    let truncated = x as i64 as f64;
+    let floored = if truncated > x { truncated - 1.0 } else { truncated };
+    // Zero keeps the sign of x (floor(-0.0) is -0.0; x in (-1, 0) gives -1).
+    if floored == 0.0 {
+        floored.copysign(x)
+    } else {
+        floored
+    }
+}
+
+/// `x.rem_euclid(modulus)` for a power-of-two `modulus`, bit for bit,
+/// without the exact-division loop of `fmod`: dividing and multiplying by a
+/// power of two are exact, and `x - modulus * floor(x / modulus)` is the
+/// same real number `fmod` and its correction add up to, rounded once.
+#[inline]
+pub fn rem_euclid_by_power_of_two(x: f64, modulus: f64) -> f64 {
+    debug_assert!(modulus > 0.0 && modulus.to_bits() & ((1u64 << 52) - 1) == 0);
+    // From 2^52 moduli up every double is a multiple of the modulus (and
+    // x / modulus may overflow there).
+    let remainder = if x.abs() < 4_503_599_627_370_496.0 * modulus {
+        x - modulus * floor(x / modulus)
+    } else if x.is_finite() {
+        0.0
+    } else {
+        f64::NAN
+    };
+    if remainder < 0.0 {
+        // x / modulus underflowed to zero: the correction `rem_euclid`
+        // applies to a negative `%`.
+        remainder + modulus
+    } else if remainder == 0.0 && x.is_sign_negative() {
+        // `rem_euclid` leaves a negative zero from `%` as it is.
+        -0.0
+    } else {
+        remainder
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,6 +183,81 @@ mod tests {
         for x in [0.0, -0.0, 1e-300, 1e-9, std::f64::consts::FRAC_PI_4] {
             let (sine, cosine) = sin_cos_within_quarter_pi(x);
             assert!(ulps(sine, x.sin()) <= 1.0 && ulps(cosine, x.cos()) <= 1.0, "{x}");
+        }
+    }
+
+    /// Values where floor and remainders have edges: signed zeros, tiny
+    /// and huge magnitudes, integers and halves, infinities and NaN, and
+    /// random bit patterns.
+    fn awkward_values() -> Vec<f64> {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.0,
+            -2.0,
+            3.0,
+            -3.0,
+            1.5,
+            -1.5,
+            1e-300,
+            -1e-300,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            4503599627370495.5,
+            -4503599627370495.5,
+            4503599627370496.0,
+            -4503599627370497.0,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            0.999_999_999_999_999_9,
+            -0.999_999_999_999_999_9,
+            1.0 - f64::EPSILON,
+            -(1.0 - f64::EPSILON / 2.0),
+        ];
+        let mut bits = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..20_000 {
+            bits ^= bits << 13;
+            bits ^= bits >> 7;
+            bits ^= bits << 17;
+            values.push(f64::from_bits(bits));
+            // Moderate magnitudes too, where textures live.
+            values.push((bits >> 11) as f64 / (1u64 << 40) as f64 - 4096.0);
+        }
+        values
+    }
+
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn floor_is_std_floor_bit_for_bit() {
+        for x in awkward_values() {
+            assert!(
+                same(floor(x), x.floor()),
+                "floor({x:e}) = {:e}, std {:e}",
+                floor(x),
+                x.floor()
+            );
+        }
+    }
+
+    #[test]
+    fn power_of_two_remainder_is_rem_euclid_bit_for_bit() {
+        for modulus in [1.0, 2.0, 0.25, 1024.0] {
+            for x in awkward_values() {
+                let (ours, std) = (rem_euclid_by_power_of_two(x, modulus), x.rem_euclid(modulus));
+                assert!(same(ours, std), "{x:e} mod {modulus}: {ours:e}, std {std:e}");
+            }
         }
     }
 }

@@ -174,7 +174,7 @@ pub(crate) fn point_on_plane(ray: &Ray, t: f64, point: glam::DVec3, normal: glam
 /// turn in [0, 1): increasing to the right seen from outside.
 pub(crate) fn turn_fraction(x: f64, minus_z: f64) -> f64 {
     let turn = minus_z.atan2(x) / std::f64::consts::TAU;
-    let wrapped = turn.rem_euclid(1.0);
+    let wrapped = crate::geometry::math::rem_euclid_by_power_of_two(turn, 1.0);
     if wrapped >= 1.0 { 0.0 } else { wrapped }
 }
 

@@ -10,9 +10,24 @@ pub struct Plane {
     pub point: DVec3,
     /// Unit normal; the plane is two-sided for shading.
     pub normal: DVec3,
+    /// The texture axes, kept: every textured hit and its two footprint
+    /// offsets map through them.
+    tangent_u: DVec3,
+    tangent_v: DVec3,
 }
 
 impl Plane {
+    /// The plane through `point` with unit `normal`.
+    pub fn new(point: DVec3, normal: DVec3) -> Plane {
+        let (tangent_u, tangent_v) = crate::geometry::math::orthonormal_basis(normal);
+        Plane {
+            point,
+            normal,
+            tangent_u,
+            tangent_v,
+        }
+    }
+
     #[inline(always)]
     pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
         plane_hit_parameter(ray, self.point, self.normal)
@@ -27,9 +42,8 @@ impl Plane {
     /// Planar: scene units along the two tangents that complete the normal
     /// (for a +y normal: u along +x, v along -z), from `point`.
     pub fn texture_coordinates(&self, point: DVec3) -> glam::DVec2 {
-        let (tangent_u, tangent_v) = crate::geometry::math::orthonormal_basis(self.normal);
         let offset = point - self.point;
-        glam::DVec2::new(offset.dot(tangent_u), offset.dot(tangent_v))
+        glam::DVec2::new(offset.dot(self.tangent_u), offset.dot(self.tangent_v))
     }
 }
 
@@ -40,10 +54,7 @@ mod tests {
     use crate::geometry::shapes::test_support::*;
 
     fn floor() -> Shape {
-        Shape::Plane(Plane {
-            point: DVec3::ZERO,
-            normal: DVec3::Y,
-        })
+        Shape::Plane(Plane::new(DVec3::ZERO, DVec3::Y))
     }
 
     #[test]

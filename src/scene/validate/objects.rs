@@ -101,7 +101,7 @@ impl Validator<'_> {
                 let point = self.point(field(path, "point"), d.point);
                 let normal = self.direction(field(path, "normal"), d.normal);
                 Some((
-                    PrimitiveShape::Single(Shape::Plane(Plane { point, normal })),
+                    PrimitiveShape::Single(Shape::Plane(Plane::new(point, normal))),
                     false,
                     material,
                 ))

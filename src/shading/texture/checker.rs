@@ -14,14 +14,15 @@ use glam::DVec2;
 
 use super::UvFootprint;
 use crate::color::Color;
+use crate::geometry::math::{floor, rem_euclid_by_power_of_two};
 
 /// The checker at one point.
 pub fn point(colors: [Color; 2], scale: f64, uv: DVec2) -> Color {
-    let cell = (uv.x * scale).floor() + (uv.y * scale).floor();
+    let cell = floor(uv.x * scale) + floor(uv.y * scale);
     if !cell.is_finite() {
         return colors[0];
     }
-    colors[(cell.rem_euclid(2.0)) as usize & 1]
+    colors[rem_euclid_by_power_of_two(cell, 2.0) as usize & 1]
 }
 
 /// The checker averaged over the box that bounds `footprint` around `uv`.
@@ -37,7 +38,7 @@ pub fn box_filtered(colors: [Color; 2], scale: f64, uv: DVec2, footprint: &UvFoo
 
 /// `∫₀ˣ (-1)^floor(t) dt`, a triangle wave between 0 and 1 of period 2.
 fn square_wave_integral(x: f64) -> f64 {
-    1.0 - (x.rem_euclid(2.0) - 1.0).abs()
+    1.0 - (rem_euclid_by_power_of_two(x, 2.0) - 1.0).abs()
 }
 
 /// The mean of `(-1)^floor(t)` over `[x - width/2, x + width/2]`.
@@ -48,7 +49,7 @@ fn filtered_square_wave(x: f64, width: f64) -> f64 {
     // edge, where a point sample is as good.
     let resolvable = 4096.0 * f64::EPSILON * (x.abs() + 1.0);
     if width.is_nan() || width <= resolvable {
-        return if x.floor().rem_euclid(2.0) == 0.0 {
+        return if rem_euclid_by_power_of_two(floor(x), 2.0) == 0.0 {
             1.0
         } else {
             -1.0

@@ -16,6 +16,7 @@ use glam::DVec2;
 
 use super::{FilterMode, UvFootprint, WrapMode};
 use crate::color::Color;
+use crate::geometry::math::floor;
 
 /// Most probes along the long axis of an anisotropic footprint; longer
 /// footprints are blurred along their short axis instead.
@@ -192,8 +193,8 @@ impl ImageTexture {
         if !level.is_finite() || level >= finest as f64 {
             return self.bilinear(finest, uv, wrap_u, wrap_v);
         }
-        let lower = level.floor() as usize;
-        let blend = level - level.floor();
+        let lower = floor(level) as usize;
+        let blend = level - floor(level);
         let fine = self.bilinear(lower, uv, wrap_u, wrap_v);
         if blend == 0.0 {
             return fine;
@@ -225,7 +226,7 @@ impl ImageTexture {
         if !(x.is_finite() && y.is_finite()) {
             return Color::ZERO;
         }
-        self.texel(level, x.floor() as i64, y.floor() as i64, wrap_u, wrap_v)
+        self.texel(level, floor(x) as i64, floor(y) as i64, wrap_u, wrap_v)
     }
 
     fn bilinear(&self, level: usize, uv: DVec2, wrap_u: WrapMode, wrap_v: WrapMode) -> Color {
@@ -234,7 +235,7 @@ impl ImageTexture {
             return Color::ZERO;
         }
         let (x, y) = (x - 0.5, y - 0.5);
-        let (x0, y0) = (x.floor(), y.floor());
+        let (x0, y0) = (floor(x), floor(y));
         let (fx, fy) = (x - x0, y - y0);
         let (x0, y0) = (x0 as i64, y0 as i64);
         let top = self.texel(level, x0, y0, wrap_u, wrap_v) * (1.0 - fx)
