@@ -84,10 +84,10 @@ pub fn sin_cos_within_quarter_pi(x: f64) -> (f64, f64) {
 /// rounding instruction, and textures floor in every lookup.
 #[inline]
 pub fn floor(x: f64) -> f64 {
-    // From 2^52 up every double is an integer; NaN and infinities too
-    // fail the comparison and come back unchanged.
+    // From 2^52 up every double is an integer; those, infinities and NaN
+    // come back unchanged.
     const INTEGERS_FROM: f64 = 4_503_599_627_370_496.0;
-    if !(x.abs() < INTEGERS_FROM) {
+    if x.is_nan() || x.abs() >= INTEGERS_FROM {
         return x;
     }
     let truncated = x as i64 as f64;
