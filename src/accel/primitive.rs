@@ -53,6 +53,44 @@ impl CappedHyperboloid {
             top_radius: surface.radius_at(surface.y_max),
         }
     }
+
+    /// A cap's disc: `BOTTOM_CAP_PART` or `TOP_CAP_PART`.
+    #[inline]
+    fn cap(&self, part: u32) -> Disc {
+        if part == BOTTOM_CAP_PART {
+            Disc {
+                center: DVec3::new(0.0, self.surface.y_min, 0.0),
+                normal: -DVec3::Y,
+                radius: self.bottom_radius,
+            }
+        } else {
+            Disc {
+                center: DVec3::new(0.0, self.surface.y_max, 0.0),
+                normal: DVec3::Y,
+                radius: self.top_radius,
+            }
+        }
+    }
+
+    /// The nearest `(t, part)` of the three parts (in object space), tried
+    /// in order and a later part kept only when strictly nearer; each part
+    /// tested directly, not through the shape dispatch.
+    #[inline]
+    fn nearest_hit(&self, ray: &Ray) -> Option<(f64, u32)> {
+        let mut limited = *ray;
+        let mut best = None;
+        if let Some(t) = self.surface.nearest_hit_distance(&limited) {
+            limited.t_max = t;
+            best = Some((t, SURFACE_PART));
+        }
+        for part in [BOTTOM_CAP_PART, TOP_CAP_PART] {
+            if let Some(t) = self.cap(part).nearest_hit_distance(&limited) {
+                limited.t_max = t;
+                best = Some((t, part));
+            }
+        }
+        best
+    }
 }
 
 pub const SURFACE_PART: u32 = 0;
@@ -81,16 +119,7 @@ impl PrimitiveShape {
             }
             PrimitiveShape::CappedHyperboloid(capped) => match part {
                 SURFACE_PART => Shape::HyperboloidSurface(capped.surface),
-                BOTTOM_CAP_PART => Shape::Disc(Disc {
-                    center: DVec3::new(0.0, capped.surface.y_min, 0.0),
-                    normal: -DVec3::Y,
-                    radius: capped.bottom_radius,
-                }),
-                _ => Shape::Disc(Disc {
-                    center: DVec3::new(0.0, capped.surface.y_max, 0.0),
-                    normal: DVec3::Y,
-                    radius: capped.top_radius,
-                }),
+                _ => Shape::Disc(capped.cap(part)),
             },
         }
     }
@@ -102,17 +131,7 @@ impl PrimitiveShape {
     fn nearest_hit(&self, ray: &Ray, shared: &SharedGeometry) -> Option<(f64, u32)> {
         match self {
             PrimitiveShape::Single(shape) => shape.nearest_hit_distance(ray).map(|t| (t, SURFACE_PART)),
-            PrimitiveShape::CappedHyperboloid(_) => {
-                let mut limited = *ray;
-                let mut best = None;
-                for part in [SURFACE_PART, BOTTOM_CAP_PART, TOP_CAP_PART] {
-                    if let Some(t) = self.part(part).nearest_hit_distance(&limited) {
-                        limited.t_max = t;
-                        best = Some((t, part));
-                    }
-                }
-                best
-            }
+            PrimitiveShape::CappedHyperboloid(capped) => capped.nearest_hit(ray),
             PrimitiveShape::Mesh(mesh) => shared.meshes[*mesh as usize].nearest_hit(ray),
         }
     }
