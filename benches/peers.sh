@@ -8,8 +8,15 @@
 # thread: the last column is its one-thread time over its two-thread time
 # (the fastest of each).
 #
+# Mitsuba 3, when Python can import it, renders the same scenes too
+# (benches/mitsuba_whitted.py, a Whitted integrator that counts its rays;
+# the fastest of 3 renders after one that compiles its kernels). It follows
+# one branch at glass and has no early exit, so it is not run on the
+# early-exit soft-shadow scene.
+#
 #   bash benches/peers.sh
-# POV-Ray is `apt-get install povray`. Mitsuba 3 is not run by this script.
+# POV-Ray is `apt-get install povray`; Mitsuba is `pip install mitsuba numpy`
+# with an LLVM library (Debian: `apt-get install libllvm19`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet --bin rtx --example bench_scenes
@@ -18,11 +25,22 @@ mkdir -p "$out"
 ./target/release/examples/bench_scenes "$out" > /dev/null
 have_povray=0
 command -v povray > /dev/null && have_povray=1
-[ "$have_povray" = 1 ] || echo "POV-Ray is not installed (apt-get install povray): rtx only"
+[ "$have_povray" = 1 ] || echo "POV-Ray is not installed (apt-get install povray)"
+have_mitsuba=0
+if python3 -c 'import mitsuba, numpy' 2> /dev/null; then
+  have_mitsuba=1
+  if [ -z "${DRJIT_LIBLLVM_PATH:-}" ]; then
+    for library in /usr/lib/x86_64-linux-gnu/libLLVM-19.so /usr/lib/x86_64-linux-gnu/libLLVM.so.1; do
+      [ -e "$library" ] && export DRJIT_LIBLLVM_PATH="$library" && break
+    done
+  fi
+else
+  echo "Mitsuba 3 is not installed (pip install mitsuba numpy; apt-get install libllvm19)"
+fi
 
 fastest() { sort -g | head -n 1; }
-echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx | rtx 1 thread s | rtx 1 thread / 2 threads |"
-echo "|---|---|---|---|---|---|---|---|"
+echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx | Mitsuba render s | Mitsuba Mrays/s | rtx / Mitsuba Mrays/s | rtx 1 thread s | rtx 1 thread / 2 threads |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|"
 for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 glass__spp16 hyperboloid__spp16; do
   rtx_s=() rtx_m=""
   for _ in 1 2 3; do
@@ -54,5 +72,11 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
     pov_rate=$(awk -v r="$pov_rays" -v s="$pov_best" 'BEGIN { printf "%.2f", r / s / 1e6 }')
     ratio=$(awk -v p="$pov_best" -v r="$rtx_best" 'BEGIN { printf "%.2f", p / r }')
   fi
-  echo "| $name | $rtx_best | $rtx_rate | $pov_best | $pov_rate | $ratio | $one_best | $scaling |"
+  mitsuba_s="-" mitsuba_rate="-" rate_ratio="-"
+  if [ "$have_mitsuba" = 1 ] && [ "$name" != soft_shadow__spp16 ]; then
+    read -r _ mitsuba_s mitsuba_rays < <(python3 benches/mitsuba_whitted.py "$out/$name.json" --threads 2 --repeat 3 | tail -n 1)
+    mitsuba_rate=$(awk -v r="$mitsuba_rays" -v s="$mitsuba_s" 'BEGIN { printf "%.2f", r / s / 1e6 }')
+    rate_ratio=$(awk -v a="$rtx_rate" -v b="$mitsuba_rate" 'BEGIN { printf "%.2f", a / b }')
+  fi
+  echo "| $name | $rtx_best | $rtx_rate | $pov_best | $pov_rate | $ratio | $mitsuba_s | $mitsuba_rate | $rate_ratio | $one_best | $scaling |"
 done

@@ -1,9 +1,11 @@
-//! Writes the benchmark scenes rtx is measured on, each as an rtx scene and
-//! as its POV-Ray 3.7 twin, so both renderers trace the same rays.
+//! Writes the benchmark scenes rtx is measured on, each as an rtx scene, as
+//! its POV-Ray 3.7 twin (both renderers trace the same rays) and as a plain
+//! JSON description that `benches/mitsuba_whitted.py` builds a Mitsuba 3
+//! scene from.
 //!
 //! `cargo run --release --example bench_scenes -- OUTDIR [N ...]`
 //!
-//! Writes `OUTDIR/NAME.ron` and `OUTDIR/NAME.pov` for the peer scenes
+//! Writes `OUTDIR/NAME.ron`, `OUTDIR/NAME.pov` and `OUTDIR/NAME.json` for the peer scenes
 //! (`spheres_hard`, `soft_shadow`, `glass`, `hyperboloid`, at the sample
 //! counts they are measured with) and for `many_spheres_N`, a grid of N
 //! spheres on a plane, for every N given (default 100, 1000, 10000, 100000).
@@ -628,6 +630,82 @@ fn pov_scene(scene: &Scene) -> String {
     text
 }
 
+/// The scene as plain data (camera, lights, materials by name, objects) for
+/// renderers without a scene language of their own here: the Mitsuba 3
+/// twin (`benches/mitsuba_whitted.py`) builds its scene from it.
+fn json_scene(scene: &Scene) -> String {
+    use serde_json::json;
+    let materials: serde_json::Map<String, serde_json::Value> = materials_of(scene)
+        .iter()
+        .map(|m| {
+            let value = json!({
+                "color": m.color,
+                "diffuse": m.diffuse,
+                "specular": m.specular,
+                "shininess": m.shininess,
+                "reflect": m.reflect,
+                "refractive_index": m.glass,
+                "checker": m.checker.map(|(first, second)| [first, second]),
+            });
+            (m.name.to_string(), value)
+        })
+        .collect();
+    let objects: Vec<serde_json::Value> = scene
+        .objects
+        .iter()
+        .map(|object| match object {
+            Object::Plane {
+                point,
+                normal,
+                material,
+            } => json!({"type": "plane", "point": point, "normal": normal, "material": material.name}),
+            Object::Sphere {
+                center,
+                radius,
+                material,
+            } => json!({"type": "sphere", "center": center, "radius": radius, "material": material.name}),
+            Object::Hyperboloid {
+                center,
+                waist,
+                half_height,
+                material,
+            } => json!({
+                "type": "capped_hyperboloid",
+                "center": center,
+                "waist": waist,
+                "half_height": half_height,
+                "material": material.name,
+            }),
+        })
+        .collect();
+    let lights: Vec<serde_json::Value> = scene
+        .lights
+        .iter()
+        .map(|light| {
+            json!({
+                "position": light.position,
+                "radius": light.soft.map_or(0.0, |(radius, _)| radius),
+                "shadow_rays": light.soft.map_or(1, |(_, rays)| rays),
+            })
+        })
+        .collect();
+    let description = json!({
+        "name": scene.name,
+        "width": WIDTH,
+        "height": HEIGHT,
+        "spp": scene.spp,
+        "reflection_depth": scene.depth,
+        "background": scene.background,
+        "ambient": AMBIENT,
+        "early_exit": scene.early_exit,
+        "camera": {"eye": scene.eye, "look_at": scene.look_at, "horizontal_fov": scene.horizontal_fov},
+        "lights": lights,
+        "materials": materials,
+        "objects": objects,
+    });
+    serde_json::to_string(&description).expect("plain data serialises")
+}
+
 fn write(path: &Path, text: &str) {
     if let Err(error) = std::fs::write(path, text) {
         eprintln!("cannot write {}: {error}", path.display());
@@ -654,6 +732,7 @@ fn main() {
     for scene in scenes(&sizes) {
         write(&out.join(format!("{}.ron", scene.name)), &ron_scene(&scene));
         write(&out.join(format!("{}.pov", scene.name)), &pov_scene(&scene));
+        write(&out.join(format!("{}.json", scene.name)), &json_scene(&scene));
     }
     println!("{}", out.display());
 }
