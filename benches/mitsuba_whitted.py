@@ -256,6 +256,8 @@ def main():
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--out")
     arguments = parser.parse_args()
+    if arguments.repeat < 1:
+        parser.error("--repeat must be at least 1 (a first render compiles the kernels and is not timed)")
     with open(arguments.scene) as file:
         description = json.load(file)
     mi.set_variant(VARIANT)
