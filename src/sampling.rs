@@ -41,12 +41,22 @@ impl SamplerKind {
 }
 
 /// Identifies one pixel sample; the root of all its random numbers.
+///
+/// The hash of a dimension chains the seed, the pixel, the sample and the
+/// dimension through one mixer each; the key keeps the chain's prefixes
+/// (the pixel's and the sample's), so that each of the many dimensions a
+/// sample draws (pixel position, every soft shadow) costs one mixer, not
+/// four. The values are those of the full chain.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SampleKey {
-    pub seed: u64,
-    pub x: u32,
-    pub y: u32,
-    pub sample: u32,
+    seed: u64,
+    x: u32,
+    y: u32,
+    sample: u32,
+    /// The chain's prefix through the seed and the pixel.
+    pixel_hash: u64,
+    /// The chain's prefix through the sample too.
+    sample_hash: u64,
 }
 
 /// Dimensions 0 and 1 of a sample position the pixel sample; later
@@ -61,12 +71,43 @@ fn mix64(mut z: u64) -> u64 {
 }
 
 impl SampleKey {
+    /// Sample `sample` of pixel `(x, y)` of a render with `seed`.
+    pub fn new(seed: u64, x: u32, y: u32, sample: u32) -> SampleKey {
+        let seed_hash = mix64(seed ^ 0x9e37_79b9_7f4a_7c15);
+        let pixel_hash = mix64(seed_hash ^ (u64::from(x) | (u64::from(y) << 32)));
+        SampleKey {
+            seed,
+            x,
+            y,
+            sample,
+            pixel_hash,
+            sample_hash: mix64(pixel_hash ^ u64::from(sample)),
+        }
+    }
+
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The pixel's column.
+    pub fn x(&self) -> u32 {
+        self.x
+    }
+
+    /// The pixel's row.
+    pub fn y(&self) -> u32 {
+        self.y
+    }
+
+    /// The sample's number in its pixel.
+    pub fn sample(&self) -> u32 {
+        self.sample
+    }
+
     /// A 64-bit hash of this sample and `dimension`.
+    #[inline]
     pub fn hash(&self, dimension: u32) -> u64 {
-        let mut h = mix64(self.seed ^ 0x9e37_79b9_7f4a_7c15);
-        h = mix64(h ^ (u64::from(self.x) | (u64::from(self.y) << 32)));
-        h = mix64(h ^ u64::from(self.sample));
-        mix64(h ^ u64::from(dimension).wrapping_mul(0xd6e8_feb8_6659_fd93))
+        mix64(self.sample_hash ^ u64::from(dimension).wrapping_mul(0xd6e8_feb8_6659_fd93))
     }
 
     /// A uniform number in [0, 1) for `dimension`.
@@ -74,9 +115,14 @@ impl SampleKey {
         unit_from_bits(self.hash(dimension))
     }
 
-    /// The same pixel at another sample index.
-    fn with_sample(&self, sample: u32) -> SampleKey {
-        SampleKey { sample, ..*self }
+    /// The same pixel at another sample index (the pixel's part of the
+    /// hash chain reused).
+    pub fn with_sample(&self, sample: u32) -> SampleKey {
+        SampleKey {
+            sample,
+            sample_hash: mix64(self.pixel_hash ^ u64::from(sample)),
+            ..*self
+        }
     }
 }
 
@@ -356,12 +402,7 @@ mod tests {
     use super::*;
 
     fn key(sample: u32) -> SampleKey {
-        SampleKey {
-            seed: 7,
-            x: 12,
-            y: 34,
-            sample,
-        }
+        SampleKey::new(7, 12, 34, sample)
     }
 
     #[test]
@@ -501,12 +542,35 @@ mod tests {
     fn hash_depends_on_every_part_of_the_key() {
         let base = key(3);
         let h = base.hash(5);
-        assert_ne!(h, SampleKey { seed: 8, ..base }.hash(5));
-        assert_ne!(h, SampleKey { x: 13, ..base }.hash(5));
-        assert_ne!(h, SampleKey { y: 35, ..base }.hash(5));
+        assert_ne!(h, SampleKey::new(8, 12, 34, 3).hash(5));
+        assert_ne!(h, SampleKey::new(7, 13, 34, 3).hash(5));
+        assert_ne!(h, SampleKey::new(7, 12, 35, 3).hash(5));
         assert_ne!(h, key(4).hash(5));
         assert_ne!(h, base.hash(6));
         assert_eq!(h, key(3).hash(5));
+    }
+
+    /// The hash chain as it was computed before the key kept its
+    /// prefixes: every image rendered since depends on these values.
+    fn full_chain_hash(seed: u64, x: u32, y: u32, sample: u32, dimension: u32) -> u64 {
+        let mut h = mix64(seed ^ 0x9e37_79b9_7f4a_7c15);
+        h = mix64(h ^ (u64::from(x) | (u64::from(y) << 32)));
+        h = mix64(h ^ u64::from(sample));
+        mix64(h ^ u64::from(dimension).wrapping_mul(0xd6e8_feb8_6659_fd93))
+    }
+
+    #[test]
+    fn cached_prefixes_give_the_full_chain_hash() {
+        for (seed, x, y) in [(0, 0, 0), (7, 12, 34), (u64::MAX, u32::MAX, 5)] {
+            let pixel = SampleKey::new(seed, x, y, 0);
+            for sample in [0, 1, 15, 63, u32::MAX - 1, u32::MAX] {
+                let key = pixel.with_sample(sample);
+                assert_eq!(key, SampleKey::new(seed, x, y, sample));
+                for dimension in [0, 1, 2, 40, u32::MAX] {
+                    assert_eq!(key.hash(dimension), full_chain_hash(seed, x, y, sample, dimension));
+                }
+            }
+        }
     }
 
     #[test]

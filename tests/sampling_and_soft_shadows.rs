@@ -128,12 +128,7 @@ fn early_exit_bias_matches_the_closed_form_for_independent_rays() {
         for v in [0.1, 0.5, 0.8, 15.0 / 16.0, 0.99] {
             let (mut sum, mut sum_squares) = (0.0, 0.0);
             for trial in 0..trials {
-                let key = SampleKey {
-                    seed: 2026,
-                    x: rays,
-                    y: (v * 1e6) as u32,
-                    sample: trial,
-                };
+                let key = SampleKey::new(2026, rays, (v * 1e6) as u32, trial);
                 let estimate = estimate_visibility(rays, true, |i| key.uniform(i) >= v);
                 sum += estimate.fraction;
                 sum_squares += estimate.fraction * estimate.fraction;

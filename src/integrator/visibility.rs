@@ -224,13 +224,7 @@ pub fn early_exit_bias_of_disc_points(v: f64, ray_count: u32, scrambles: u32) ->
     };
     let mut total = 0.0;
     for trial in 0..scrambles {
-        let scramble = (crate::sampling::SampleKey {
-            seed: 0x00b1_a5ed,
-            x: trial,
-            y: 0,
-            sample: 0,
-        })
-        .hash(0) as u32;
+        let scramble = crate::sampling::SampleKey::new(0x00b1_a5ed, trial, 0, 0).hash(0) as u32;
         let angle = std::f64::consts::TAU * (f64::from(trial) + 0.5) / f64::from(scrambles);
         let normal = DVec2::new(angle.cos(), angle.sin());
         let estimate = estimate_visibility(ray_count, true, |index| {

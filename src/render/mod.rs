@@ -518,9 +518,9 @@ fn trace_pixel_sample<O: TraceObserver>(
     stats: &mut RowStats,
     observer: &mut O,
 ) -> Color {
-    let (film_x, film_y) = (f64::from(key.x) + offset.x, f64::from(key.y) + offset.y);
+    let (film_x, film_y) = (f64::from(key.x()) + offset.x, f64::from(key.y()) + offset.y);
     if O::ACTIVE {
-        observer.sample_started(key.sample, (film_x, film_y));
+        observer.sample_started(key.sample(), (film_x, film_y));
     }
     let (ray, differential) = if world.needs_footprints {
         let (ray, differential) = settings
@@ -566,13 +566,9 @@ fn single_set_pixel<O: TraceObserver>(
     let spacing = differential_spacing(count);
     let mut mean = Color::ZERO;
     let mut squared_deviations = Color::ZERO;
+    let pixel_key = SampleKey::new(settings.seed, x, y, 0);
     for sample in 0..count {
-        let key = SampleKey {
-            seed: settings.seed,
-            x,
-            y,
-            sample,
-        };
+        let key = pixel_key.with_sample(sample);
         let offset = pixel_sample(settings.sampling.sampler, &key, count);
         let color = trace_pixel_sample(world, settings, &key, offset, spacing, scratch, stats, observer);
         // Welford's running mean and sum of squared deviations.
@@ -651,14 +647,10 @@ impl<'a> ReplicateSums<'a> {
         observer: &mut O,
     ) {
         let replicates = self.sums.len() as u32;
+        let pixel_key = SampleKey::new(settings.seed, x, y, 0);
         for index in self.size..new_size {
             for replicate in 0..replicates {
-                let key = SampleKey {
-                    seed: settings.seed,
-                    x,
-                    y,
-                    sample: ReplicateSample { replicate, index }.sample(replicates),
-                };
+                let key = pixel_key.with_sample(ReplicateSample { replicate, index }.sample(replicates));
                 // At one sample per pixel every replicate is the centre
                 // sample with soft-shadow rays of its own.
                 let offset = if settings.sampling.samples_per_pixel == 1 {
