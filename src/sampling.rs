@@ -567,7 +567,10 @@ mod tests {
                 let key = pixel.with_sample(sample);
                 assert_eq!(key, SampleKey::new(seed, x, y, sample));
                 for dimension in [0, 1, 2, 40, u32::MAX] {
-                    assert_eq!(key.hash(dimension), full_chain_hash(seed, x, y, sample, dimension));
+                    assert_eq!(
+                        key.hash(dimension),
+                        full_chain_hash(seed, x, y, sample, dimension)
+                    );
                 }
             }
         }

@@ -10,7 +10,7 @@
 use std::fmt;
 
 use crate::accel::{
-    Accelerator, AcceleratorChoice, AcceleratorSummary, Primitive, SharedGeometry, SurfaceHit,
+    Accelerator, AcceleratorChoice, AcceleratorSummary, Primitive, ShadowBundle, SharedGeometry, SurfaceHit,
 };
 use crate::color::Color;
 use crate::geometry::ray::Ray;
@@ -92,6 +92,28 @@ impl World {
     pub fn occluded_with_hint(&self, ray: &Ray, hint: &mut Option<u32>) -> bool {
         self.accelerator
             .occluded(&self.primitives, &self.shared, ray, hint)
+    }
+
+    /// Prepares `bundle` for shadow rays from `origin` to targets within
+    /// `target_radius` of `target_center` (see [`ShadowBundle`]).
+    #[inline]
+    pub fn prepare_shadow_bundle(
+        &self,
+        origin: glam::DVec3,
+        target_center: glam::DVec3,
+        target_radius: f64,
+        bundle: &mut ShadowBundle,
+    ) {
+        self.accelerator
+            .prepare_shadow_bundle(origin, target_center, target_radius, bundle);
+    }
+
+    /// [`World::occluded_with_hint`] for a ray of `bundle`: the same
+    /// answer, sooner.
+    #[inline]
+    pub fn occluded_in_bundle(&self, bundle: &ShadowBundle, ray: &Ray, hint: &mut Option<u32>) -> bool {
+        self.accelerator
+            .occluded_in_bundle(bundle, &self.primitives, &self.shared, ray, hint)
     }
 
     /// The object-to-world transform of a primitive, if it has one.

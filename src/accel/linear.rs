@@ -17,9 +17,11 @@ use glam::DVec3;
 
 use super::SharedGeometry;
 use super::primitive::{Primitive, PrimitiveShape, SURFACE_PART};
-use crate::geometry::bounds::BoundingSphere;
+use crate::geometry::bounds::{BoundingSphere, SegmentsAgainstPlane, segments_towards_ball_against_plane};
 use crate::geometry::ray::Ray;
-use crate::geometry::shapes::{Shape, Sphere, plane_hit_parameter};
+use crate::geometry::shapes::{
+    Shape, Sphere, SphereOriginTerms, plane_hit_parameter, plane_hit_parameter_with, plane_origin_term,
+};
 
 /// A world-space plane as the scan tests it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,6 +44,9 @@ struct ScannedSphere {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct ScannedPrimitive {
     bound: Option<BoundingSphere>,
+    /// A world-space bounding sphere whenever the primitive is bounded
+    /// (transformed or not), for culling shadow bundles.
+    cull_bound: Option<BoundingSphere>,
     index: u32,
 }
 
@@ -52,6 +57,58 @@ pub struct LinearScan {
     spheres: Vec<ScannedSphere>,
     planes: Vec<ScannedPlane>,
     others: Vec<ScannedPrimitive>,
+}
+
+/// What the scan knows about a bundle of shadow rays: rays that all leave
+/// one origin for targets within a ball (the 10 to 500 rays of one soft
+/// shadow, aimed at points of the light's disc). Prepared once for the
+/// bundle, it keeps only the primitives some ray of it may meet (a plane
+/// that no segment from the origin to the ball crosses, a sphere that keeps
+/// clear of the capsule around those segments, is left out), with the
+/// origin's part of each sphere and plane test done; a plane that every
+/// segment crosses answers every ray at once. The answers are those of the
+/// full scan. Reused from bundle to bundle, so preparing allocates nothing
+/// once warm.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShadowBundle {
+    origin: DVec3,
+    /// Whether the bundle is prepared for `origin` (false before the first
+    /// preparation, and for accelerators other than the scan).
+    prepared: bool,
+    /// A plane that every ray of the bundle crosses.
+    always_blocked: bool,
+    /// The spheres some ray may meet, with their origin terms.
+    spheres: Vec<(Sphere, SphereOriginTerms)>,
+    /// The planes some ray may cross: normal and origin term.
+    planes: Vec<(DVec3, f64)>,
+    /// Positions in the scan's `others` list some ray may meet.
+    others: Vec<u32>,
+}
+
+impl ShadowBundle {
+    /// Whether the bundle was prepared for rays from `origin`.
+    #[inline]
+    pub fn prepared_for(&self, origin: DVec3) -> bool {
+        self.prepared && self.origin == origin
+    }
+
+    /// Marks the bundle as prepared for no origin.
+    pub fn clear(&mut self) {
+        self.prepared = false;
+    }
+
+    /// Whether the bundle was prepared for `origin` and found that no ray
+    /// of it can meet anything: every ray is answered "not occluded"
+    /// without a test.
+    #[inline]
+    pub fn meets_nothing_from(&self, origin: DVec3) -> bool {
+        self.prepared_for(origin) && !self.always_blocked && self.candidate_count() == 0
+    }
+
+    /// How many primitives the bundle's rays are tested against.
+    pub fn candidate_count(&self) -> usize {
+        self.spheres.len() + self.planes.len() + self.others.len()
+    }
 }
 
 /// The nearest hit so far, `(t, part, primitive)`.
@@ -96,10 +153,18 @@ impl LinearScan {
                     normal: plane.normal,
                     index,
                 }),
-                _ => scan.others.push(ScannedPrimitive {
-                    bound: primitive.bounding_sphere(shared),
-                    index,
-                }),
+                _ => {
+                    let bound = primitive.bounding_sphere(shared);
+                    let cull_bound = bound.or_else(|| {
+                        let (center, radius) = primitive.shape.bounding_sphere(shared)?;
+                        Some(BoundingSphere::with_margin(center, radius))
+                    });
+                    scan.others.push(ScannedPrimitive {
+                        bound,
+                        cull_bound,
+                        index,
+                    });
+                }
             }
         }
         scan
@@ -163,6 +228,83 @@ impl LinearScan {
             }
         }
         nearest
+    }
+
+    /// Prepares `bundle` for shadow rays from `origin` to targets within
+    /// `target_radius` of `target_center`.
+    pub fn prepare_shadow_bundle(
+        &self,
+        origin: DVec3,
+        target_center: DVec3,
+        target_radius: f64,
+        bundle: &mut ShadowBundle,
+    ) {
+        bundle.origin = origin;
+        bundle.prepared = true;
+        bundle.always_blocked = false;
+        bundle.spheres.clear();
+        bundle.planes.clear();
+        bundle.others.clear();
+        for plane in &self.planes {
+            match segments_towards_ball_against_plane(
+                origin,
+                target_center,
+                target_radius,
+                plane.point,
+                plane.normal,
+            ) {
+                SegmentsAgainstPlane::NeverCross => {}
+                SegmentsAgainstPlane::AlwaysCross => {
+                    bundle.always_blocked = true;
+                    return;
+                }
+                SegmentsAgainstPlane::Undecided => bundle
+                    .planes
+                    .push((plane.normal, plane_origin_term(origin, plane.point, plane.normal))),
+            }
+        }
+        for scanned in &self.spheres {
+            let bound = BoundingSphere::with_margin(scanned.sphere.center, scanned.sphere.radius);
+            if bound.may_meet_segments_towards_ball(origin, target_center, target_radius) {
+                bundle
+                    .spheres
+                    .push((scanned.sphere, scanned.sphere.origin_terms(origin)));
+            }
+        }
+        for (position, other) in self.others.iter().enumerate() {
+            let may_meet = other.cull_bound.is_none_or(|bound| {
+                bound.may_meet_segments_towards_ball(origin, target_center, target_radius)
+            });
+            if may_meet {
+                bundle.others.push(position as u32);
+            }
+        }
+    }
+
+    /// [`LinearScan::occluded`] for a ray of the bundle (from its origin to
+    /// a target within its ball): the same answer, testing only the
+    /// bundle's primitives.
+    #[inline]
+    pub fn occluded_in_bundle(
+        &self,
+        bundle: &ShadowBundle,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        ray: &Ray,
+    ) -> bool {
+        debug_assert!(bundle.prepared_for(ray.origin));
+        bundle.always_blocked
+            || bundle
+                .spheres
+                .iter()
+                .any(|(sphere, terms)| sphere.nearest_hit_distance_with(*terms, ray).is_some())
+            || bundle
+                .planes
+                .iter()
+                .any(|&(normal, term)| plane_hit_parameter_with(term, normal, ray).is_some())
+            || bundle.others.iter().any(|&position| {
+                Self::other_hit(&self.others[position as usize], primitives, shared, ray).is_some()
+            })
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.
@@ -290,5 +432,70 @@ mod tests {
                 "{ray:?}"
             );
         }
+    }
+
+    /// Shadow bundles placed to leave the planes and spheres out, to keep
+    /// the spheres, to cross the floor with every ray and to straddle it:
+    /// every ray's answer is the full scan's.
+    #[test]
+    fn shadow_bundles_answer_as_the_full_scan() {
+        let (primitives, shared) = tied_world();
+        let scan = LinearScan::build(&primitives, &shared);
+        let mut bundle = ShadowBundle::default();
+        let cases = [
+            (DVec3::new(4.0, 0.5, 4.0), DVec3::new(4.0, 5.0, 4.0), 0.3),
+            (DVec3::new(0.0, 2.5, 0.0), DVec3::new(0.3, 1.5, 0.2), 0.5),
+            (DVec3::new(2.0, -1.0, 2.0), DVec3::new(2.0, 3.0, 2.0), 0.3),
+            (DVec3::new(1.0, 2.0, 3.0), DVec3::new(3.0, 0.1, 3.0), 0.4),
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut kept = Vec::new();
+        for (origin, center, radius) in cases {
+            assert!(!bundle.prepared_for(origin));
+            scan.prepare_shadow_bundle(origin, center, radius, &mut bundle);
+            assert!(bundle.prepared_for(origin) && !bundle.prepared_for(origin + DVec3::X));
+            let mut blocked = 0;
+            for _ in 0..2_000 {
+                let offset = DVec3::new(uniform(), uniform(), uniform()).clamp_length_max(1.0) * radius;
+                let ray =
+                    crate::geometry::ray::shadow_ray_from_offset_origin(origin, center + offset, DVec3::Y);
+                let expected = scan.occluded(&primitives, &shared, &ray);
+                assert_eq!(
+                    scan.occluded_in_bundle(&bundle, &primitives, &shared, &ray),
+                    expected,
+                    "{ray:?}"
+                );
+                blocked += u32::from(expected);
+            }
+            assert_eq!(
+                bundle.meets_nothing_from(origin),
+                blocked == 0 && bundle.candidate_count() == 0
+            );
+            kept.push((bundle.always_blocked, bundle.candidate_count(), blocked));
+            bundle.clear();
+        }
+        // Left out: everything beside the spheres but the transformed
+        // floor (unbounded, so never left out; no ray blocked); over them
+        // the three spheres stay with it (the other planes, below, are left out)
+        // and block some rays; from under the floor every ray is blocked at
+        // once; the straddled floors stay and block some.
+        assert_eq!(kept[0], (false, 1, 0));
+        assert!(
+            kept[1].1 == 4 && kept[1].2 > 0 && kept[1].2 < 2_000,
+            "{:?}",
+            kept[1]
+        );
+        assert!(kept[2].0 && kept[2].2 == 2_000, "{:?}", kept[2]);
+        assert!(
+            !kept[3].0 && kept[3].1 == 3 && kept[3].2 > 0 && kept[3].2 < 2_000,
+            "{:?}",
+            kept[3]
+        );
     }
 }

@@ -18,6 +18,7 @@ pub mod mesh;
 pub mod primitive;
 pub mod wide;
 
+pub use linear::ShadowBundle;
 pub use mesh::TriangleMesh;
 pub use primitive::{CappedHyperboloid, Primitive, PrimitiveShape, SurfaceHit};
 
@@ -179,6 +180,44 @@ impl Accelerator {
                 |index| primitives[index as usize].element,
             ),
             Accelerator::Wide(wide) => wide.nearest(primitives, shared, ray),
+        }
+    }
+
+    /// Prepares `bundle` for shadow rays from `origin` to targets within
+    /// `target_radius` of `target_center` (only the linear scan uses it;
+    /// the trees test each ray whole).
+    #[inline]
+    pub fn prepare_shadow_bundle(
+        &self,
+        origin: glam::DVec3,
+        target_center: glam::DVec3,
+        target_radius: f64,
+        bundle: &mut ShadowBundle,
+    ) {
+        match self {
+            Accelerator::Linear(scan) => {
+                scan.prepare_shadow_bundle(origin, target_center, target_radius, bundle)
+            }
+            _ => bundle.clear(),
+        }
+    }
+
+    /// [`Accelerator::occluded`] for a ray of a bundle prepared by
+    /// [`Accelerator::prepare_shadow_bundle`]: the same answer.
+    #[inline]
+    pub fn occluded_in_bundle(
+        &self,
+        bundle: &ShadowBundle,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        ray: &Ray,
+        hint: &mut Option<u32>,
+    ) -> bool {
+        match self {
+            Accelerator::Linear(scan) if bundle.prepared_for(ray.origin) => {
+                scan.occluded_in_bundle(bundle, primitives, shared, ray)
+            }
+            _ => self.occluded(primitives, shared, ray, hint),
         }
     }
 

@@ -50,6 +50,76 @@ impl BoundingSphere {
     }
 }
 
+impl BoundingSphere {
+    /// False only when no segment from `start` to a point within
+    /// `target_radius` of `end` can reach the sphere. Every such segment
+    /// lies within `target_radius` of the segment `start`-`end` (the point
+    /// at fraction `s` of it is `s` times the target's offset away), so it
+    /// suffices that the sphere keeps that far from `start`-`end`; a
+    /// relative margin covers the rounding of this test and of the rays'.
+    pub fn may_meet_segments_towards_ball(&self, start: DVec3, end: DVec3, target_radius: f64) -> bool {
+        let axis = end - start;
+        let length_squared = axis.length_squared();
+        let along = if length_squared > 0.0 {
+            ((self.center - start).dot(axis) / length_squared).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let closest = start + axis * along;
+        let reach = self.radius + target_radius;
+        let magnitude = max_abs_component(start) + max_abs_component(end) + max_abs_component(self.center);
+        let reach = reach * (1.0 + BOUND_MARGIN) + magnitude * BOUND_MARGIN;
+        (self.center - closest).length_squared() <= reach * reach
+    }
+}
+
+/// Where every segment from a point to a ball lies against a plane.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SegmentsAgainstPlane {
+    /// Start and ball are on one side, clear of the plane: no segment
+    /// crosses it.
+    NeverCross,
+    /// Start and ball are on opposite sides, clear of the plane: every
+    /// segment crosses it.
+    AlwaysCross,
+    /// Some may, some may not.
+    Undecided,
+}
+
+/// How the segments from `start` to the points within `target_radius` of
+/// `end` meet the plane through `point` with unit `normal`; a relative
+/// margin keeps rounding (here and in the rays' tests) from deciding.
+pub fn segments_towards_ball_against_plane(
+    start: DVec3,
+    end: DVec3,
+    target_radius: f64,
+    point: DVec3,
+    normal: DVec3,
+) -> SegmentsAgainstPlane {
+    let magnitude =
+        max_abs_component(start) + max_abs_component(end) + max_abs_component(point) + target_radius;
+    let margin = magnitude * BOUND_MARGIN;
+    let start_height = normal.dot(start - point);
+    let end_height = normal.dot(end - point);
+    let clear = |height: f64, radius: f64| height.abs() > radius * (1.0 + BOUND_MARGIN) + margin;
+    if !clear(start_height, 0.0) || !clear(end_height, target_radius) {
+        SegmentsAgainstPlane::Undecided
+    } else if (start_height > 0.0) == (end_height > 0.0) {
+        SegmentsAgainstPlane::NeverCross
+    } else {
+        SegmentsAgainstPlane::AlwaysCross
+    }
+}
+
+/// Whether every point within `radius` of `center` lies strictly on the
+/// side of the plane through `point` that the unit `normal` points to,
+/// clear of it by a relative margin (so that a rounded side test of any of
+/// those points agrees).
+pub fn ball_clear_above_plane(center: DVec3, radius: f64, point: DVec3, normal: DVec3) -> bool {
+    let magnitude = max_abs_component(center) + max_abs_component(point) + radius;
+    normal.dot(center - point) > radius * (1.0 + BOUND_MARGIN) + magnitude * BOUND_MARGIN
+}
+
 /// An axis-aligned box in `f32`, enclosing an `f64` box with a margin.
 ///
 /// Boxes are stored in `f32` to halve the memory a BVH node takes. The

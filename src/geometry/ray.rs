@@ -91,6 +91,26 @@ pub fn shadow_stop_short(target: DVec3, distance: f64) -> f64 {
     position_error_bound(target.abs().max_element() + distance)
 }
 
+/// A shadow ray from `origin` (a surface point's
+/// [`SurfacePoint::offset_origin_on_side`] towards `side_normal`) to
+/// `target`, stopping [`shadow_stop_short`] of it. The rays of one soft
+/// shadow share the origin, computed once.
+#[inline]
+pub fn shadow_ray_from_offset_origin(origin: DVec3, target: DVec3, side_normal: DVec3) -> Ray {
+    let to_target = target - origin;
+    let distance = to_target.length();
+    let direction = if distance > 0.0 {
+        to_target / distance
+    } else {
+        side_normal
+    };
+    Ray {
+        origin,
+        direction,
+        t_max: (distance - shadow_stop_short(target, distance)).max(0.0),
+    }
+}
+
 impl SurfacePoint {
     /// How far an origin moves along the normal to clear the error bound.
     fn offset_distance(&self) -> f64 {
@@ -130,19 +150,7 @@ impl SurfacePoint {
     /// `target`, stopping [`shadow_stop_short`] of it. The caller has
     /// decided that `target` lies on that side.
     pub fn spawn_ray_towards_from_side(&self, target: DVec3, side_normal: DVec3) -> Ray {
-        let origin = self.offset_origin_on_side(side_normal);
-        let to_target = target - origin;
-        let distance = to_target.length();
-        let direction = if distance > 0.0 {
-            to_target / distance
-        } else {
-            side_normal
-        };
-        Ray {
-            origin,
-            direction,
-            t_max: (distance - shadow_stop_short(target, distance)).max(0.0),
-        }
+        shadow_ray_from_offset_origin(self.offset_origin_on_side(side_normal), target, side_normal)
     }
 
     /// A ray from the surface towards `target` that stops short of it, on

@@ -28,10 +28,11 @@ use super::visibility::{
     ADAPTIVE_SHADOW_REPLICATES, DiscPoints, MIN_ADAPTIVE_SHADOW_RAYS, VisibilityEstimate,
     estimate_visibility, estimate_visibility_to_target, replicate_scramble,
 };
-use crate::accel::SurfaceHit;
+use crate::accel::{ShadowBundle, SurfaceHit};
 use crate::color::Color;
+use crate::geometry::bounds::ball_clear_above_plane;
 use crate::geometry::math::orthonormal_basis;
-use crate::geometry::ray::{Ray, RayDifferential, SurfacePoint};
+use crate::geometry::ray::{Ray, RayDifferential, SurfacePoint, shadow_ray_from_offset_origin};
 use crate::render::{RenderSettings, SampleBudget};
 use crate::sampling::{FIRST_SHADING_DIMENSION, SampleKey};
 use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
@@ -142,6 +143,9 @@ pub struct TraceScratch {
     /// one soft shadow are usually blocked by the same object). Only the
     /// order of the any-hit search depends on it, never its answer.
     shadow_hints: Vec<Option<u32>>,
+    /// What the occlusion tests know about the soft shadow being
+    /// estimated.
+    shadow_bundle: ShadowBundle,
 }
 
 /// The colour along a camera ray, with every ray it causes counted. `key`
@@ -187,6 +191,7 @@ pub fn trace_camera_ray_observed<O: TraceObserver>(
     scratch.shadow_hints.resize(world.lights.len(), None);
     let pending = &mut scratch.pending;
     let hints = &mut scratch.shadow_hints;
+    let shadow_bundle = &mut scratch.shadow_bundle;
     pending.clear();
     pending.push(PendingRay {
         ray,
@@ -242,6 +247,7 @@ pub fn trace_camera_ray_observed<O: TraceObserver>(
             next_dimension: &mut next_dimension,
             variance: Color::ZERO,
             hints,
+            shadow_bundle,
         };
         let local = shade_direct(
             world,
@@ -435,6 +441,7 @@ struct ShadowSampler<'a> {
     variance: Color,
     /// The last blocker per light (see [`TraceScratch`]).
     hints: &'a mut [Option<u32>],
+    shadow_bundle: &'a mut ShadowBundle,
 }
 
 /// The fraction of `light` seen from the `side` (a unit normal) of
@@ -473,14 +480,26 @@ fn light_visibility(
     let scramble = sampler.key.hash(*sampler.next_dimension) as u32;
     *sampler.next_dimension += 1;
     let (disc_u, disc_v) = orthonormal_basis(light_direction);
+    // Every ray of the estimate leaves the same offset origin for a point
+    // of the light's disc: what the occlusion tests can learn from that
+    // is learnt once for all of them.
+    let origin = point.offset_origin_on_side(side);
+    let bundle = &mut *sampler.shadow_bundle;
+    world.prepare_shadow_bundle(origin, light.position, light.radius, bundle);
+    let bundle = &*bundle;
+    // Where no ray can meet anything and the whole disc is above this
+    // side's horizon, every ray is unoccluded: the estimate counts them
+    // without making their disc points.
+    let lit_without_tests = bundle.meets_nothing_from(origin)
+        && ball_clear_above_plane(light.position, light.radius, point.position, side);
     let mut occluded_towards = |disc: glam::DVec2| {
         let offset = disc * light.radius;
         let target = light.position + disc_u * offset.x + disc_v * offset.y;
         if point.side_towards(target - point.position) != side {
             return true;
         }
-        let shadow_ray = point.spawn_ray_towards_from_side(target, side);
-        world.occluded_with_hint(&shadow_ray, hint)
+        let shadow_ray = shadow_ray_from_offset_origin(origin, target, side);
+        world.occluded_in_bundle(bundle, &shadow_ray, hint)
     };
     let estimate = match settings.sampling.budget {
         // Under a noise target the shading point's rays adapt too: enough
@@ -494,13 +513,13 @@ fn light_visibility(
                     DiscPoints::new(replicate_scramble(scramble, replicate as u32))
                 });
             estimate_visibility_to_target(ray_count, target, |replicate, index| {
-                occluded_towards(patterns[replicate as usize].point(index))
+                !lit_without_tests && occluded_towards(patterns[replicate as usize].point(index))
             })
         }
         _ => {
             let pattern = DiscPoints::new(scramble);
             estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
-                occluded_towards(pattern.point(index))
+                !lit_without_tests && occluded_towards(pattern.point(index))
             })
         }
     };

@@ -16,7 +16,7 @@ pub use disc::Disc;
 pub use hyperboloid::HyperboloidSurface;
 pub use plane::Plane;
 pub use rectangle::Rectangle;
-pub use sphere::Sphere;
+pub use sphere::{Sphere, SphereOriginTerms};
 
 use crate::geometry::ray::{Ray, SurfacePoint};
 
@@ -147,11 +147,26 @@ impl Shape {
 /// `normal`: the parameter, or `None` when the ray is parallel to it.
 #[inline(always)]
 pub(crate) fn plane_hit_parameter(ray: &Ray, point: glam::DVec3, normal: glam::DVec3) -> Option<f64> {
+    plane_hit_parameter_with(plane_origin_term(ray.origin, point, normal), normal, ray)
+}
+
+/// The part of the plane test that depends on the ray's origin only: the
+/// origin's signed distance times the normal's length, `n.(point - origin)`.
+#[inline(always)]
+pub(crate) fn plane_origin_term(origin: glam::DVec3, point: glam::DVec3, normal: glam::DVec3) -> f64 {
+    normal.dot(point - origin)
+}
+
+/// [`plane_hit_parameter`] with the origin's term given (from
+/// [`plane_origin_term`] for `ray.origin`): the same operations, so the
+/// same bits.
+#[inline(always)]
+pub(crate) fn plane_hit_parameter_with(origin_term: f64, normal: glam::DVec3, ray: &Ray) -> Option<f64> {
     let denominator = normal.dot(ray.direction);
     if denominator == 0.0 {
         return None;
     }
-    let t = normal.dot(point - ray.origin) / denominator;
+    let t = origin_term / denominator;
     (t > 0.0 && t < ray.t_max).then_some(t)
 }
 

@@ -20,11 +20,30 @@ impl Sphere {
     /// (Haines et al., Ray Tracing Gems, ch. 7).
     #[inline(always)]
     pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
-        let f = ray.origin - self.center;
+        self.nearest_hit_distance_with(self.origin_terms(ray.origin), ray)
+    }
+
+    /// The terms of the test that depend on the ray's origin only:
+    /// `f = origin - center` and `c = f.f - r^2`. Rays that share an origin
+    /// (the shadow rays of one soft shadow) share them.
+    #[inline(always)]
+    pub fn origin_terms(&self, origin: DVec3) -> SphereOriginTerms {
+        let f = origin - self.center;
+        SphereOriginTerms {
+            f,
+            c: f.length_squared() - self.radius * self.radius,
+        }
+    }
+
+    /// [`Sphere::nearest_hit_distance`] with the origin's terms given
+    /// (computed by [`Sphere::origin_terms`] for `ray.origin`): the same
+    /// operations, so the same bits.
+    #[inline(always)]
+    pub fn nearest_hit_distance_with(&self, terms: SphereOriginTerms, ray: &Ray) -> Option<f64> {
+        let SphereOriginTerms { f, c } = terms;
         let d = ray.direction;
         let a = d.length_squared();
         let h = f.dot(d);
-        let c = f.length_squared() - self.radius * self.radius;
         // From outside (c > 0) and moving away (h > 0) both roots are
         // negative: the roots below would reject them too, at the cost of
         // three divisions and a square root. Most rays miss most spheres.
@@ -52,6 +71,14 @@ impl Sphere {
             error_bound: position_error_bound(max_abs_component(self.center) + self.radius),
         }
     }
+}
+
+/// What a sphere test needs from a ray's origin (see
+/// [`Sphere::origin_terms`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphereOriginTerms {
+    f: DVec3,
+    c: f64,
 }
 
 impl Sphere {
