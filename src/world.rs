@@ -73,7 +73,7 @@ impl World {
     }
 
     /// The nearest hit along `ray` within `(0, ray.t_max)`.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
         let (t, part, index) = self.accelerator.intersect(&self.primitives, &self.shared, ray)?;
         Some(self.primitives[index as usize].hit(index as usize, ray, t, part, &self.shared))
@@ -135,8 +135,7 @@ impl World {
                 let uv = hit.mesh_uv.unwrap_or_else(|| {
                     self.primitives[hit.primitive]
                         .shape
-                        .part(hit.part)
-                        .texture_coordinates(hit.object_position)
+                        .texture_coordinates(hit.part, hit.object_position)
                 });
                 texture.evaluate(uv, footprint, &self.images)
             }

@@ -72,6 +72,15 @@ impl CappedHyperboloid {
         }
     }
 
+    /// The object-space point of `part` at `t`.
+    #[inline]
+    fn surface_point(&self, part: u32, ray: &Ray, t: f64) -> SurfacePoint {
+        match part {
+            SURFACE_PART => self.surface.surface_point(ray, t),
+            _ => self.cap(part).surface_point(ray, t),
+        }
+    }
+
     /// The nearest `(t, part)` of the three parts (in object space), tried
     /// in order and a later part kept only when strictly nearer; each part
     /// tested directly, not through the shape dispatch.
@@ -121,6 +130,16 @@ impl PrimitiveShape {
                 SURFACE_PART => Shape::HyperboloidSurface(capped.surface),
                 _ => Shape::Disc(capped.cap(part)),
             },
+        }
+    }
+
+    /// The texture coordinates of an analytic part at the object-space
+    /// `point`.
+    #[inline]
+    pub fn texture_coordinates(&self, part: u32, point: DVec3) -> DVec2 {
+        match self {
+            PrimitiveShape::Single(shape) => shape.texture_coordinates(point),
+            _ => self.part(part).texture_coordinates(point),
         }
     }
 
@@ -307,7 +326,9 @@ impl Primitive {
                 let (point, uv) = shared.meshes[mesh as usize].surface_point(local_ray, part);
                 (point, Some(uv))
             }
-            _ => (self.shape.part(part).surface_point(local_ray, t), None),
+            // By reference: a `Shape` is too large to copy per hit.
+            PrimitiveShape::Single(ref shape) => (shape.surface_point(local_ray, t), None),
+            PrimitiveShape::CappedHyperboloid(ref capped) => (capped.surface_point(part, local_ray, t), None),
         };
         match self.transform(shared) {
             None => {

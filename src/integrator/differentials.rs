@@ -84,7 +84,7 @@ pub fn uv_footprint(world: &World, hit: &SurfaceHit, offsets: &OffsetHits) -> Uv
     // part that was hit.
     let uv_at = |p: DVec3| match primitive.shape {
         PrimitiveShape::Mesh(mesh) => world.shared.meshes[mesh as usize].uv_at(hit.part, p),
-        _ => primitive.shape.part(hit.part).texture_coordinates(p),
+        _ => primitive.shape.texture_coordinates(hit.part, p),
     };
     let uv = hit.mesh_uv.unwrap_or_else(|| uv_at(hit.object_position));
     let periodic = primitive
