@@ -28,6 +28,12 @@ pub struct MediumStack {
 }
 
 impl MediumStack {
+    /// Whether the ray is in air, inside no solid.
+    #[inline]
+    pub fn is_air(&self) -> bool {
+        self.len == 0
+    }
+
     /// The innermost medium, or `None` in air.
     pub fn current(&self) -> Option<usize> {
         (self.len > 0).then(|| self.materials[usize::from(self.len) - 1] as usize)

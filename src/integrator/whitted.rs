@@ -537,6 +537,10 @@ fn past_false_interface(
     weight: Color,
     offsets: Option<&OffsetHits>,
 ) -> Option<PendingRay> {
+    // A ray in air (every camera ray) is inside no medium to leave.
+    if current.media.is_air() {
+        return None;
+    }
     let primitive = &world.primitives[hit.primitive];
     let material = world.material_index(hit);
     let leaving = current.ray.direction.dot(hit.point.normal) >= 0.0;
