@@ -133,6 +133,17 @@ impl PrimitiveShape {
         }
     }
 
+    /// Whether the normal of `part` is the same everywhere on it (a mesh
+    /// triangle's geometric normal is; its shading normal need not be).
+    #[inline]
+    pub fn part_is_flat(&self, part: u32) -> bool {
+        match self {
+            PrimitiveShape::Single(shape) => shape.is_flat(),
+            PrimitiveShape::CappedHyperboloid(_) => part != SURFACE_PART,
+            PrimitiveShape::Mesh(_) => true,
+        }
+    }
+
     /// The texture coordinates of an analytic part at the object-space
     /// `point`.
     #[inline]

@@ -51,7 +51,7 @@ pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferenti
             return None;
         }
         let primitive = &world.primitives[hit.primitive];
-        let own_normal = if primitive.shape.part(hit.part).is_flat() {
+        let own_normal = if primitive.shape.part_is_flat(hit.part) {
             normal
         } else {
             let ray = Ray::new(origin, direction);
