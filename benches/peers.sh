@@ -30,7 +30,9 @@ have_mitsuba=0
 if python3 -c 'import mitsuba, numpy' 2> /dev/null; then
   have_mitsuba=1
   if [ -z "${DRJIT_LIBLLVM_PATH:-}" ]; then
-    for library in /usr/lib/x86_64-linux-gnu/libLLVM-19.so /usr/lib/x86_64-linux-gnu/libLLVM.so.1; do
+    # Dr.Jit needs LLVM 19 or so; an older one found on its own search path
+    # (Debian 12 ships 14 and 15) crashes its code generator.
+    for library in /usr/lib/x86_64-linux-gnu/libLLVM-19.so /usr/lib/x86_64-linux-gnu/libLLVM.so.19.1 /usr/lib/x86_64-linux-gnu/libLLVM.so.1; do
       [ -e "$library" ] && export DRJIT_LIBLLVM_PATH="$library" && break
     done
   fi
@@ -74,9 +76,16 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
   fi
   mitsuba_s="-" mitsuba_rate="-" rate_ratio="-"
   if [ "$have_mitsuba" = 1 ] && [ "$name" != soft_shadow__spp16 ]; then
-    read -r _ mitsuba_s mitsuba_rays < <(python3 benches/mitsuba_whitted.py "$out/$name.json" --threads 2 --repeat 3 | tail -n 1)
-    mitsuba_rate=$(awk -v r="$mitsuba_rays" -v s="$mitsuba_s" 'BEGIN { printf "%.2f", r / s / 1e6 }')
-    rate_ratio=$(awk -v a="$rtx_rate" -v b="$mitsuba_rate" 'BEGIN { printf "%.2f", a / b }')
+    # A failing Mitsuba (no LLVM it can use, say) leaves its columns empty
+    # instead of ending the table.
+    if mitsuba_line=$(python3 benches/mitsuba_whitted.py "$out/$name.json" --threads 2 --repeat 3 | tail -n 1) \
+      && [[ $mitsuba_line == mitsuba* ]]; then
+      read -r _ mitsuba_s mitsuba_rays <<< "$mitsuba_line"
+      mitsuba_rate=$(awk -v r="$mitsuba_rays" -v s="$mitsuba_s" 'BEGIN { printf "%.2f", r / s / 1e6 }')
+      rate_ratio=$(awk -v a="$rtx_rate" -v b="$mitsuba_rate" 'BEGIN { printf "%.2f", a / b }')
+    else
+      echo "Mitsuba failed on $name (its output is above; set DRJIT_LIBLLVM_PATH to an LLVM 19 library)" >&2
+    fi
   fi
   echo "| $name | $rtx_best | $rtx_rate | $pov_best | $pov_rate | $ratio | $mitsuba_s | $mitsuba_rate | $rate_ratio | $one_best | $scaling |"
 done
