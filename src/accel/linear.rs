@@ -357,16 +357,23 @@ mod tests {
     /// resting on the floor, copies of one sphere, a transformed copy), in
     /// an order that puts later kinds first, so that ties cross lists.
     fn tied_world() -> (Vec<Primitive>, SharedGeometry) {
+        tied_world_placed(1.0, DVec3::ZERO)
+    }
+
+    /// [`tied_world`] scaled by `scale` about the origin, then moved by
+    /// `shift`.
+    fn tied_world_placed(scale: f64, shift: DVec3) -> (Vec<Primitive>, SharedGeometry) {
+        let place = |p: DVec3| p * scale + shift;
         let sphere = Sphere {
-            center: DVec3::new(0.0, 1.0, 0.0),
-            radius: 1.0,
+            center: place(DVec3::new(0.0, 1.0, 0.0)),
+            radius: scale,
         };
         let shared = SharedGeometry {
             transforms: vec![Transform::new(glam::DAffine3::IDENTITY).expect("invertible")],
             ..SharedGeometry::default()
         };
-        let floor = Shape::Plane(Plane::new(DVec3::ZERO, DVec3::Y));
-        let copy_of_floor = Shape::Plane(Plane::new(DVec3::new(3.0, 0.0, -2.0), DVec3::Y));
+        let floor = Shape::Plane(Plane::new(place(DVec3::ZERO), DVec3::Y));
+        let copy_of_floor = Shape::Plane(Plane::new(place(DVec3::new(3.0, 0.0, -2.0)), DVec3::Y));
         let primitives = vec![
             single(Shape::Sphere(sphere), Some(0), 0),
             single(floor, None, 1),
@@ -434,19 +441,36 @@ mod tests {
         }
     }
 
-    /// Shadow bundles placed to leave the planes and spheres out, to keep
-    /// the spheres, to cross the floor with every ray and to straddle it:
-    /// every ray's answer is the full scan's.
-    #[test]
-    fn shadow_bundles_answer_as_the_full_scan() {
-        let (primitives, shared) = tied_world();
+    /// Every ray of four bundles against the tied world (placed by
+    /// `scale` and `shift`) answered as the full scan answers it; per
+    /// bundle, whether it was blocked at once, its candidates and its
+    /// blocked rays.
+    fn bundle_answers_at(scale: f64, shift: DVec3) -> Vec<(bool, usize, u32)> {
+        let (primitives, shared) = tied_world_placed(scale, shift);
         let scan = LinearScan::build(&primitives, &shared);
         let mut bundle = ShadowBundle::default();
+        let place = |p: DVec3| p * scale + shift;
         let cases = [
-            (DVec3::new(4.0, 0.5, 4.0), DVec3::new(4.0, 5.0, 4.0), 0.3),
-            (DVec3::new(0.0, 2.5, 0.0), DVec3::new(0.3, 1.5, 0.2), 0.5),
-            (DVec3::new(2.0, -1.0, 2.0), DVec3::new(2.0, 3.0, 2.0), 0.3),
-            (DVec3::new(1.0, 2.0, 3.0), DVec3::new(3.0, 0.1, 3.0), 0.4),
+            (
+                place(DVec3::new(4.0, 0.5, 4.0)),
+                place(DVec3::new(4.0, 5.0, 4.0)),
+                0.3 * scale,
+            ),
+            (
+                place(DVec3::new(0.0, 2.5, 0.0)),
+                place(DVec3::new(0.3, 1.5, 0.2)),
+                0.5 * scale,
+            ),
+            (
+                place(DVec3::new(2.0, -1.0, 2.0)),
+                place(DVec3::new(2.0, 3.0, 2.0)),
+                0.3 * scale,
+            ),
+            (
+                place(DVec3::new(1.0, 2.0, 3.0)),
+                place(DVec3::new(3.0, 0.1, 3.0)),
+                0.4 * scale,
+            ),
         ];
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
         let mut uniform = move || {
@@ -480,6 +504,46 @@ mod tests {
             kept.push((bundle.always_blocked, bundle.candidate_count(), blocked));
             bundle.clear();
         }
+        kept
+    }
+
+    /// Huge and tiny scenes, and one far from the origin (where the
+    /// bounds' margins, relative to the coordinates, grow large against
+    /// the scene): the answers stay the full scan's.
+    #[test]
+    fn shadow_bundles_answer_as_the_full_scan_at_extreme_scales() {
+        for (scale, shift) in [
+            (1e-6, DVec3::ZERO),
+            (1e6, DVec3::ZERO),
+            (1.0, DVec3::new(1e5, -3e4, 2e5)),
+            (1e-3, DVec3::splat(1e3)),
+        ] {
+            let kept = bundle_answers_at(scale, shift);
+            // From under the floor every ray is blocked, at any scale.
+            assert_eq!(kept[2].2, 2_000, "scale {scale}, shift {shift}");
+        }
+        // What is left out does not depend on the unit of length.
+        let culled = |kept: Vec<(bool, usize, u32)>| {
+            kept.into_iter()
+                .map(|(all, kept, _)| (all, kept))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(
+            culled(bundle_answers_at(1e-6, DVec3::ZERO)),
+            culled(bundle_answers_at(1.0, DVec3::ZERO))
+        );
+        assert_eq!(
+            culled(bundle_answers_at(1e6, DVec3::ZERO)),
+            culled(bundle_answers_at(1.0, DVec3::ZERO))
+        );
+    }
+
+    /// Shadow bundles placed to leave the planes and spheres out, to keep
+    /// the spheres, to cross the floor with every ray and to straddle it:
+    /// every ray's answer is the full scan's.
+    #[test]
+    fn shadow_bundles_answer_as_the_full_scan() {
+        let kept = bundle_answers_at(1.0, DVec3::ZERO);
         // Left out: everything beside the spheres but the transformed
         // floor (unbounded, so never left out; no ray blocked); over them
         // the three spheres stay with it (the other planes, below, are left out)
