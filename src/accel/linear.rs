@@ -193,6 +193,23 @@ impl LinearScan {
         primitives[other.index as usize].nearest_hit(ray, shared)
     }
 
+    /// Whether one primitive of the `others` list lies along the ray
+    /// within `(0, ray.t_max)` (any of its parts will do).
+    #[inline(always)]
+    fn other_blocks(
+        other: &ScannedPrimitive,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        ray: &Ray,
+    ) -> bool {
+        if let Some(bound) = &other.bound
+            && !bound.may_hit(ray)
+        {
+            return false;
+        }
+        primitives[other.index as usize].hit_by(ray, shared)
+    }
+
     /// The nearest `(t, part, primitive)` along `ray` within
     /// `(0, ray.t_max)`; of equal hits the first primitive wins.
     pub fn intersect(
@@ -302,9 +319,10 @@ impl LinearScan {
                 .planes
                 .iter()
                 .any(|&(normal, term)| plane_hit_parameter_with(term, normal, ray).is_some())
-            || bundle.others.iter().any(|&position| {
-                Self::other_hit(&self.others[position as usize], primitives, shared, ray).is_some()
-            })
+            || bundle
+                .others
+                .iter()
+                .any(|&position| Self::other_blocks(&self.others[position as usize], primitives, shared, ray))
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.
@@ -319,7 +337,7 @@ impl LinearScan {
             || self
                 .others
                 .iter()
-                .any(|other| Self::other_hit(other, primitives, shared, ray).is_some())
+                .any(|other| Self::other_blocks(other, primitives, shared, ray))
     }
 }
 

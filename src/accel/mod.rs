@@ -234,11 +234,9 @@ impl Accelerator {
         match self {
             Accelerator::Unbuilt => false,
             Accelerator::Linear(scan) => scan.occluded(primitives, shared, ray),
-            Accelerator::Bvh(bvh) => bvh.any(
-                ray,
-                |index| primitives[index as usize].nearest_hit(ray, shared).is_some(),
-                hint,
-            ),
+            Accelerator::Bvh(bvh) => {
+                bvh.any(ray, |index| primitives[index as usize].hit_by(ray, shared), hint)
+            }
             Accelerator::Wide(wide) => wide.any(primitives, shared, ray, hint),
         }
     }

@@ -81,6 +81,16 @@ impl CappedHyperboloid {
         }
     }
 
+    /// Whether any of the three parts lies along the object-space ray
+    /// within `(0, ray.t_max)`: the surface first, the discs only when it
+    /// misses (a shadow ray needs no nearest part).
+    #[inline]
+    fn hit_by(&self, ray: &Ray) -> bool {
+        self.surface.nearest_hit_distance(ray).is_some()
+            || self.cap(BOTTOM_CAP_PART).nearest_hit_distance(ray).is_some()
+            || self.cap(TOP_CAP_PART).nearest_hit_distance(ray).is_some()
+    }
+
     /// The nearest `(t, part)` of the three parts (in object space), tried
     /// in order and a later part kept only when strictly nearer; each part
     /// tested directly, not through the shape dispatch.
@@ -163,6 +173,18 @@ impl PrimitiveShape {
             PrimitiveShape::Single(shape) => shape.nearest_hit_distance(ray).map(|t| (t, SURFACE_PART)),
             PrimitiveShape::CappedHyperboloid(capped) => capped.nearest_hit(ray),
             PrimitiveShape::Mesh(mesh) => shared.meshes[*mesh as usize].nearest_hit(ray),
+        }
+    }
+
+    /// Whether an object-space ray meets any part within `(0, ray.t_max)`:
+    /// [`PrimitiveShape::nearest_hit`]`.is_some()`, stopping at the first
+    /// part found.
+    #[inline]
+    fn hit_by(&self, ray: &Ray, shared: &SharedGeometry) -> bool {
+        match self {
+            PrimitiveShape::Single(shape) => shape.nearest_hit_distance(ray).is_some(),
+            PrimitiveShape::CappedHyperboloid(capped) => capped.hit_by(ray),
+            PrimitiveShape::Mesh(mesh) => shared.meshes[*mesh as usize].nearest_hit(ray).is_some(),
         }
     }
 
@@ -310,6 +332,25 @@ impl Primitive {
         }
     }
 
+    /// Whether the world-space ray meets the primitive within
+    /// `(0, ray.t_max)`: [`Primitive::nearest_hit`]`.is_some()`, without
+    /// finding the nearest part.
+    #[inline(always)]
+    pub fn hit_by(&self, ray: &Ray, shared: &SharedGeometry) -> bool {
+        match (self.transform, &self.shape) {
+            (None, PrimitiveShape::Single(shape)) => shape.nearest_hit_distance(ray).is_some(),
+            _ => self.hit_by_through_transform_or_parts(ray, shared),
+        }
+    }
+
+    #[inline(never)]
+    fn hit_by_through_transform_or_parts(&self, ray: &Ray, shared: &SharedGeometry) -> bool {
+        match self.transform(shared) {
+            None => self.shape.hit_by(ray, shared),
+            Some(transform) => self.shape.hit_by(&transform.ray_to_object(ray), shared),
+        }
+    }
+
     /// Where the world-space ray meets one part of the primitive (no bound
     /// test): the parameter in `(0, ray.t_max)`.
     pub fn part_hit(&self, ray: &Ray, part: u32, shared: &SharedGeometry) -> Option<f64> {
@@ -401,5 +442,69 @@ impl Primitive {
                 Some((world_min, world_max))
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes::Sphere;
+
+    /// The any-hit answer of shadow rays is the nearest-hit answer's
+    /// `is_some()`, for every kind of primitive, placed or not, with and
+    /// without a far limit.
+    #[test]
+    fn hit_by_agrees_with_nearest_hit() {
+        let surface = HyperboloidSurface {
+            waist_radius: 0.5,
+            slope: 1.0,
+            y_min: -1.0,
+            y_max: 1.0,
+        };
+        let shared = SharedGeometry {
+            transforms: vec![
+                Transform::from_scale_rotation_translation(
+                    DVec3::new(1.0, 2.0, 0.5),
+                    DVec3::new(30.0, 10.0, 0.0),
+                    DVec3::new(0.0, 1.0, 0.0),
+                )
+                .expect("invertible"),
+            ],
+            ..SharedGeometry::default()
+        };
+        let shapes = [
+            PrimitiveShape::CappedHyperboloid(CappedHyperboloid::new(surface)),
+            PrimitiveShape::Single(Shape::Sphere(Sphere {
+                center: DVec3::new(0.2, 0.8, -0.1),
+                radius: 0.7,
+            })),
+        ];
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut hits = 0;
+        for shape in shapes {
+            for transform in [None, Some(0)] {
+                let primitive = Primitive::new(shape, transform, (0, 0), 0, true);
+                for _ in 0..5_000 {
+                    let origin = DVec3::new(uniform(), uniform(), uniform()) * 3.0;
+                    // Aimed near the objects, so that many rays hit.
+                    let target = DVec3::new(uniform(), uniform() + 1.0, uniform()) * 1.2;
+                    let direction = (target - origin).normalize_or(DVec3::Y);
+                    let mut ray = Ray::new(origin, direction);
+                    if uniform() > 0.0 {
+                        ray.t_max = 1.5 + uniform();
+                    }
+                    let expected = primitive.nearest_hit(&ray, &shared).is_some();
+                    assert_eq!(primitive.hit_by(&ray, &shared), expected, "{ray:?}");
+                    hits += u32::from(expected);
+                }
+            }
+        }
+        assert!(hits > 2_000 && hits < 18_000, "{hits} of 20000 rays hit");
     }
 }

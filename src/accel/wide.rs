@@ -288,7 +288,7 @@ impl WideBvh {
         ray: &Ray,
         hint: &mut Option<u32>,
     ) -> bool {
-        let blocks = |index: u32| primitives[index as usize].nearest_hit(ray, shared).is_some();
+        let blocks = |index: u32| primitives[index as usize].hit_by(ray, shared);
         if let Some(index) = *hint
             && blocks(index)
         {
