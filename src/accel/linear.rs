@@ -50,11 +50,22 @@ struct ScannedPrimitive {
     index: u32,
 }
 
+impl ScannedPrimitive {
+    /// Whether the primitive's bound (if it has one) shows the ray misses.
+    #[inline(always)]
+    fn bound_rejects(&self, ray: &Ray) -> bool {
+        self.bound.is_some_and(|bound| !bound.may_hit(ray))
+    }
+}
+
 /// The scan's own data: the primitives sorted into lists by kind, each in
 /// the world's order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LinearScan {
     spheres: Vec<ScannedSphere>,
+    /// Per entry of `spheres`, a bound with margin for culling shadow
+    /// bundles (apart, so that the nearest-hit loop reads only spheres).
+    sphere_cull_bounds: Vec<BoundingSphere>,
     planes: Vec<ScannedPlane>,
     others: Vec<ScannedPrimitive>,
 }
@@ -144,10 +155,14 @@ impl LinearScan {
         for (index, primitive) in primitives.iter().enumerate() {
             let index = u32::try_from(index).expect("fewer than 2^32 primitives");
             match (primitive.transform, &primitive.shape) {
-                (None, PrimitiveShape::Single(Shape::Sphere(sphere))) => scan.spheres.push(ScannedSphere {
-                    sphere: *sphere,
-                    index,
-                }),
+                (None, PrimitiveShape::Single(Shape::Sphere(sphere))) => {
+                    scan.spheres.push(ScannedSphere {
+                        sphere: *sphere,
+                        index,
+                    });
+                    scan.sphere_cull_bounds
+                        .push(BoundingSphere::with_margin(sphere.center, sphere.radius));
+                }
                 (None, PrimitiveShape::Single(Shape::Plane(plane))) => scan.planes.push(ScannedPlane {
                     point: plane.point,
                     normal: plane.normal,
@@ -172,7 +187,7 @@ impl LinearScan {
 
     /// Bytes held by the lists.
     pub fn memory_bytes(&self) -> usize {
-        self.spheres.len() * std::mem::size_of::<ScannedSphere>()
+        self.spheres.len() * (std::mem::size_of::<ScannedSphere>() + std::mem::size_of::<BoundingSphere>())
             + self.planes.len() * std::mem::size_of::<ScannedPlane>()
             + self.others.len() * std::mem::size_of::<ScannedPrimitive>()
     }
@@ -185,9 +200,7 @@ impl LinearScan {
         shared: &SharedGeometry,
         ray: &Ray,
     ) -> Option<(f64, u32)> {
-        if let Some(bound) = &other.bound
-            && !bound.may_hit(ray)
-        {
+        if other.bound_rejects(ray) {
             return None;
         }
         primitives[other.index as usize].nearest_hit(ray, shared)
@@ -202,9 +215,7 @@ impl LinearScan {
         shared: &SharedGeometry,
         ray: &Ray,
     ) -> bool {
-        if let Some(bound) = &other.bound
-            && !bound.may_hit(ray)
-        {
+        if other.bound_rejects(ray) {
             return false;
         }
         primitives[other.index as usize].hit_by(ray, shared)
@@ -280,8 +291,7 @@ impl LinearScan {
                     .push((plane.normal, plane_origin_term(origin, plane.point, plane.normal))),
             }
         }
-        for scanned in &self.spheres {
-            let bound = BoundingSphere::with_margin(scanned.sphere.center, scanned.sphere.radius);
+        for (scanned, bound) in self.spheres.iter().zip(&self.sphere_cull_bounds) {
             if bound.may_meet_segments_towards_ball(origin, target_center, target_radius) {
                 bundle
                     .spheres
@@ -435,13 +445,7 @@ mod tests {
     fn kind_lists_agree_with_the_in_order_scan_on_random_rays() {
         let (primitives, shared) = tied_world();
         let scan = LinearScan::build(&primitives, &shared);
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x2545_f491_4f6c_dd1du64);
         for _ in 0..2_000 {
             let origin = DVec3::new(uniform() * 3.0, uniform() * 3.0 + 1.0, uniform() * 3.0);
             let direction = DVec3::new(uniform(), uniform(), uniform()).normalize_or(DVec3::Y);
@@ -490,13 +494,7 @@ mod tests {
                 0.4 * scale,
             ),
         ];
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x9e37_79b9_7f4a_7c15u64);
         let mut kept = Vec::new();
         for (origin, center, radius) in cases {
             assert!(!bundle.prepared_for(origin));

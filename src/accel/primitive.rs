@@ -479,13 +479,7 @@ mod tests {
                 radius: 0.7,
             })),
         ];
-        let mut state = 0x853c_49e6_748f_ea9bu64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x853c_49e6_748f_ea9bu64);
         let mut hits = 0;
         for shape in shapes {
             for transform in [None, Some(0)] {

@@ -198,6 +198,18 @@ pub(crate) mod test_support {
     use super::*;
     use glam::DVec3;
 
+    /// A deterministic stream of numbers in [-1, 1) (xorshift64 from a
+    /// nonzero `seed`), for tests that throw many rays.
+    pub fn signed_uniforms(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
     pub fn ray(origin: [f64; 3], direction: [f64; 3]) -> Ray {
         Ray::new(DVec3::from(origin), DVec3::from(direction).normalize())
     }
