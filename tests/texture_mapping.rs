@@ -258,3 +258,38 @@ fn filtered_checker_has_no_moire_at_the_horizon_and_stays_sharp_up_close() {
         "close squares: filtered {near_filtered} vs point-sampled {near_nearest}"
     );
 }
+
+#[test]
+fn filtered_checker_stays_sharp_seen_through_a_glass_ball() {
+    // The floor seen upside down through a glass ball (the upper half of
+    // the ball, rows 50-90 at this size) is a sharp checker, as a
+    // point-sampled render shows. The footprint's offset rays refract about
+    // the normals of the points they meet on each tangent plane; taking those
+    // normals from a second intersection with the ball found the ball's near
+    // side for rays leaving it, bent the footprint wide open and blurred the
+    // squares to flat grey.
+    let filtered = "(
+        camera: (eye: (0.0, 1.6, 5.0), look_at: (0.0, 0.9, 0.0), fov: 38.55, width: 320, height: 240),
+        render: (mode: [Reflection, Refraction], reflection_depth: 8),
+        materials: {
+            \"checker\": (diffuse: (1.0, 1.0, 1.0), texture: Checker(colors: ((0.15, 0.15, 0.15), (0.9, 0.9, 0.9)), scale: 1.0)),
+            \"glass\": (preset: \"glass\", diffuse: (0.0, 0.0, 0.0), ambient: (0.0, 0.0, 0.0)),
+        },
+        lights: [Point(position: (-3.0, 6.0, 4.0))],
+        objects: [
+            Plane(point: (0.0, 0.0, 0.0), normal: (0.0, 1.0, 0.0), material: \"checker\"),
+            Sphere(center: (0.0, 1.0, 0.0), radius: 1.0, material: \"glass\"),
+        ],
+    )";
+    let nearest = filtered.replace("Checker(", "Checker(filter: Nearest, ");
+    let through_ball_filtered = horizontal_roughness(filtered, 50..90, 130..190);
+    let through_ball_nearest = horizontal_roughness(&nearest, 50..90, 130..190);
+    assert!(
+        through_ball_nearest > 2.0,
+        "the point-sampled checker should show through the ball: {through_ball_nearest}"
+    );
+    assert!(
+        through_ball_filtered > 0.6 * through_ball_nearest,
+        "filtered {through_ball_filtered} vs point-sampled {through_ball_nearest}"
+    );
+}

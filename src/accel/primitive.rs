@@ -407,6 +407,20 @@ impl Primitive {
         }
     }
 
+    /// The world-space unit geometric normal of an analytic `part`
+    /// continued to a world-space point near it
+    /// ([`Shape::normal_continued_to`]); `None` for a mesh triangle (flat:
+    /// its hit's normal holds) or where the continued normal is undefined.
+    pub fn normal_continued_to(&self, point: DVec3, part: u32, shared: &SharedGeometry) -> Option<DVec3> {
+        let shape = self.shape.analytic_part(part)?;
+        match self.transform(shared) {
+            None => shape.normal_continued_to(point),
+            Some(transform) => shape
+                .normal_continued_to(transform.point_to_object(point))
+                .map(|normal| transform.normal_to_world(normal)),
+        }
+    }
+
     /// The full hit at `(t, part)`.
     pub fn hit(&self, index: usize, ray: &Ray, t: f64, part: u32, shared: &SharedGeometry) -> SurfaceHit {
         let (point, object_position, mesh_uv) = self.surface_point(ray, t, part, shared);

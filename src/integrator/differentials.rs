@@ -3,11 +3,14 @@
 //! reflected and refracted rays.
 //!
 //! The offset rays meet the hit's tangent plane (pbrt's approach), so the
-//! footprint is that of a flat surface there. Their own normals come from
-//! intersecting them with the part of the primitive that was hit; where they miss it (at
-//! a silhouette) the hit's normal stands in. Reflecting and refracting each
-//! offset ray about its own normal makes the footprint grow behind curved
-//! mirrors and lenses as it should.
+//! footprint is that of a flat surface there. Their own normals are the
+//! surface's normal continued to those tangent-plane points (the gradient
+//! of the shape's implicit function there: the normal to first order in
+//! the offset, which is what pbrt's `dndu`/`dndv` give), so a curved hit
+//! costs no second intersection per offset ray, and the normals keep
+//! turning smoothly past a silhouette, where an offset ray would miss the
+//! surface. Reflecting and refracting each offset ray about its own normal
+//! makes the footprint grow behind curved mirrors and lenses as it should.
 //!
 //! Only scenes with a footprint-filtered texture pay for any of this
 //! ([`crate::world::World::needs_footprints`]).
@@ -15,7 +18,7 @@
 use glam::DVec3;
 
 use crate::accel::{PrimitiveShape, SurfaceHit};
-use crate::geometry::ray::{Ray, RayDifferential};
+use crate::geometry::ray::RayDifferential;
 use crate::shading::fresnel::{reflect, refracted_cosine};
 use crate::shading::texture::UvFootprint;
 use crate::world::World;
@@ -54,10 +57,8 @@ pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferenti
         let own_normal = if primitive.shape.part_is_flat(hit.part) {
             normal
         } else {
-            let ray = Ray::new(origin, direction);
             primitive
-                .part_hit(&ray, hit.part, &world.shared)
-                .map(|t| primitive.surface_point(&ray, t, hit.part, &world.shared).0.normal)
+                .normal_continued_to(position, hit.part, &world.shared)
                 .map_or(normal, |n| if n.dot(normal) < 0.0 { -n } else { n })
         };
         Some(OffsetHit {

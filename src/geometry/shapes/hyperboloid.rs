@@ -35,7 +35,8 @@ impl HyperboloidSurface {
         p.x * p.x + p.z * p.z - s2 * p.y * p.y - self.waist_radius * self.waist_radius
     }
 
-    fn gradient(&self, p: DVec3) -> DVec3 {
+    /// The gradient of the implicit function (outward, away from the axis).
+    pub(crate) fn gradient(&self, p: DVec3) -> DVec3 {
         DVec3::new(2.0 * p.x, -2.0 * self.slope * self.slope * p.y, 2.0 * p.z)
     }
 

@@ -128,6 +128,25 @@ impl Shape {
 }
 
 impl Shape {
+    /// The unit normal of the shape's surface continued to a point `point`
+    /// near it (object space): the direction of its implicit function's
+    /// gradient there, on the side of the normal at the surface. For a
+    /// point on the surface this is the geometric normal; for a point on a
+    /// hit's tangent plane it is the normal to first order in the offset
+    /// (the normal's derivative applied to it, as pbrt does with `dndu` and
+    /// `dndv`), without a second intersection. `None` where the gradient
+    /// vanishes (a sphere's centre, a hyperboloid's axis at the waist's
+    /// height).
+    pub fn normal_continued_to(&self, point: glam::DVec3) -> Option<glam::DVec3> {
+        match self {
+            Shape::Sphere(s) => (point - s.center).try_normalize(),
+            Shape::Plane(s) => Some(s.normal),
+            Shape::Rectangle(s) => Some(s.normal),
+            Shape::Disc(s) => Some(s.normal),
+            Shape::HyperboloidSurface(s) => s.gradient(point).try_normalize(),
+        }
+    }
+
     /// Whether the normal is the same everywhere on the shape.
     pub fn is_flat(&self) -> bool {
         matches!(self, Shape::Plane(_) | Shape::Rectangle(_) | Shape::Disc(_))
