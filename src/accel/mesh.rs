@@ -107,12 +107,6 @@ impl TriangleMesh {
             .map(|(t, triangle, _)| (t, triangle))
     }
 
-    /// Where an object-space ray meets one triangle.
-    pub fn triangle_hit(&self, ray: &Ray, triangle: u32) -> Option<f64> {
-        let [a, b, c] = self.corners(triangle);
-        intersect(&ShearedRay::new(ray), a, b, c).map(|hit| hit.t)
-    }
-
     /// The texture coordinates at an object-space point on the plane of
     /// `triangle` (for texture footprints): its barycentric blend of the
     /// corners' coordinates.

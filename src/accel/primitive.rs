@@ -351,19 +351,6 @@ impl Primitive {
         }
     }
 
-    /// Where the world-space ray meets one part of the primitive (no bound
-    /// test): the parameter in `(0, ray.t_max)`.
-    pub fn part_hit(&self, ray: &Ray, part: u32, shared: &SharedGeometry) -> Option<f64> {
-        let local = match self.transform(shared) {
-            None => *ray,
-            Some(transform) => transform.ray_to_object(ray),
-        };
-        match self.shape {
-            PrimitiveShape::Mesh(mesh) => shared.meshes[mesh as usize].triangle_hit(&local, part),
-            _ => self.shape.part(part).nearest_hit_distance(&local),
-        }
-    }
-
     /// The world-space surface point and the object-space position at a
     /// `(t, part)` returned by [`Primitive::nearest_hit`].
     pub fn surface_point(
