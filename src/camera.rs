@@ -36,6 +36,7 @@ impl Camera {
 
     /// The ray through film position (`x`, `y`) in pixels: (0, 0) is the
     /// top-left corner of the image, (width, height) the bottom-right.
+    #[inline(always)]
     pub fn primary_ray(&self, x: f64, y: f64) -> Ray {
         let aspect = self.width as f64 / self.height as f64;
         let ndc_x = 2.0 * x / self.width as f64 - 1.0;
@@ -48,6 +49,7 @@ impl Camera {
 
     /// The ray through film position (`x`, `y`) and its differential: the
     /// rays `spacing` pixels to the right and below, for texture filtering.
+    #[inline(always)]
     pub fn primary_ray_with_differential(&self, x: f64, y: f64, spacing: f64) -> (Ray, RayDifferential) {
         let ray = self.primary_ray(x, y);
         let differential = RayDifferential {

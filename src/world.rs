@@ -80,7 +80,7 @@ impl World {
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.
-    #[inline]
+    #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.occluded_with_hint(ray, &mut None)
     }
@@ -88,7 +88,7 @@ impl World {
     /// [`World::occluded`], testing the primitive `hint` names first and
     /// setting it to the blocker found: consecutive shadow rays of one soft
     /// shadow are usually blocked by the same primitive.
-    #[inline]
+    #[inline(always)]
     pub fn occluded_with_hint(&self, ray: &Ray, hint: &mut Option<u32>) -> bool {
         self.accelerator
             .occluded(&self.primitives, &self.shared, ray, hint)
@@ -96,7 +96,7 @@ impl World {
 
     /// Prepares `bundle` for shadow rays from `origin` to targets within
     /// `target_radius` of `target_center` (see [`ShadowBundle`]).
-    #[inline]
+    #[inline(always)]
     pub fn prepare_shadow_bundle(
         &self,
         origin: glam::DVec3,
@@ -110,7 +110,7 @@ impl World {
 
     /// [`World::occluded_with_hint`] for a ray of `bundle`: the same
     /// answer, sooner.
-    #[inline]
+    #[inline(always)]
     pub fn occluded_in_bundle(&self, bundle: &ShadowBundle, ray: &Ray, hint: &mut Option<u32>) -> bool {
         self.accelerator
             .occluded_in_bundle(bundle, &self.primitives, &self.shared, ray, hint)
@@ -123,6 +123,7 @@ impl World {
 
     /// The texture colour at a hit, filtered over `footprint` where the
     /// texture's filter uses one, or white for an untextured material.
+    #[inline(always)]
     pub fn base_color(
         &self,
         hit: &SurfaceHit,

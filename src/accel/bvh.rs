@@ -148,6 +148,7 @@ impl Bvh {
     /// `test(item, ray)` gives an item's nearest `(t, part)` within the
     /// ray's `t_max`; of equal hits the one with the smaller `tie_key(item)`
     /// wins.
+    #[inline(always)]
     pub fn nearest(
         &self,
         ray: &Ray,
@@ -240,6 +241,7 @@ impl Bvh {
     /// telling. `hint` names an item likely to block (the last blocker of a
     /// series of shadow rays), tested first; it is updated to the blocker
     /// found.
+    #[inline(always)]
     pub fn any(&self, ray: &Ray, blocks: impl Fn(u32) -> bool, hint: &mut Option<u32>) -> bool {
         if let Some(index) = *hint
             && blocks(index)

@@ -223,6 +223,7 @@ impl LinearScan {
 
     /// The nearest `(t, part, primitive)` along `ray` within
     /// `(0, ray.t_max)`; of equal hits the first primitive wins.
+    #[inline(always)]
     pub fn intersect(
         &self,
         primitives: &[Primitive],
@@ -260,6 +261,7 @@ impl LinearScan {
 
     /// Prepares `bundle` for shadow rays from `origin` to targets within
     /// `target_radius` of `target_center`.
+    #[inline(always)]
     pub fn prepare_shadow_bundle(
         &self,
         origin: DVec3,
@@ -311,7 +313,7 @@ impl LinearScan {
     /// [`LinearScan::occluded`] for a ray of the bundle (from its origin to
     /// a target within its ball): the same answer, testing only the
     /// bundle's primitives.
-    #[inline]
+    #[inline(always)]
     pub fn occluded_in_bundle(
         &self,
         bundle: &ShadowBundle,
@@ -336,6 +338,7 @@ impl LinearScan {
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.
+    #[inline(always)]
     pub fn occluded(&self, primitives: &[Primitive], shared: &SharedGeometry, ray: &Ray) -> bool {
         self.spheres
             .iter()

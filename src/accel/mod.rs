@@ -164,7 +164,7 @@ impl Accelerator {
     }
 
     /// The nearest `(t, part, primitive)` along `ray` within `(0, ray.t_max)`.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(
         &self,
         primitives: &[Primitive],
@@ -186,7 +186,7 @@ impl Accelerator {
     /// Prepares `bundle` for shadow rays from `origin` to targets within
     /// `target_radius` of `target_center` (only the linear scan uses it;
     /// the trees test each ray whole).
-    #[inline]
+    #[inline(always)]
     pub fn prepare_shadow_bundle(
         &self,
         origin: glam::DVec3,
@@ -204,7 +204,7 @@ impl Accelerator {
 
     /// [`Accelerator::occluded`] for a ray of a bundle prepared by
     /// [`Accelerator::prepare_shadow_bundle`]: the same answer.
-    #[inline]
+    #[inline(always)]
     pub fn occluded_in_bundle(
         &self,
         bundle: &ShadowBundle,
@@ -223,7 +223,7 @@ impl Accelerator {
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`; `hint`
     /// carries the last blocker between the rays of one soft shadow.
-    #[inline]
+    #[inline(always)]
     pub fn occluded(
         &self,
         primitives: &[Primitive],

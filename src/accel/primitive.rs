@@ -73,7 +73,7 @@ impl CappedHyperboloid {
     }
 
     /// The object-space point of `part` at `t`.
-    #[inline]
+    #[inline(always)]
     fn surface_point(&self, part: u32, ray: &Ray, t: f64) -> SurfacePoint {
         match part {
             SURFACE_PART => self.surface.surface_point(ray, t),
@@ -320,7 +320,7 @@ impl Primitive {
         }
     }
 
-    #[inline(never)]
+    #[inline(always)]
     fn nearest_hit_through_transform_or_parts(
         &self,
         ray: &Ray,
@@ -343,7 +343,7 @@ impl Primitive {
         }
     }
 
-    #[inline(never)]
+    #[inline(always)]
     fn hit_by_through_transform_or_parts(&self, ray: &Ray, shared: &SharedGeometry) -> bool {
         match self.transform(shared) {
             None => self.shape.hit_by(ray, shared),
@@ -353,6 +353,7 @@ impl Primitive {
 
     /// The world-space surface point and the object-space position at a
     /// `(t, part)` returned by [`Primitive::nearest_hit`].
+    #[inline(always)]
     pub fn surface_point(
         &self,
         ray: &Ray,
@@ -398,6 +399,7 @@ impl Primitive {
     /// continued to a world-space point near it
     /// ([`Shape::normal_continued_to`]); `None` for a mesh triangle (flat:
     /// its hit's normal holds) or where the continued normal is undefined.
+    #[inline(always)]
     pub fn normal_continued_to(&self, point: DVec3, part: u32, shared: &SharedGeometry) -> Option<DVec3> {
         let shape = self.shape.analytic_part(part)?;
         match self.transform(shared) {
@@ -409,6 +411,7 @@ impl Primitive {
     }
 
     /// The full hit at `(t, part)`.
+    #[inline(always)]
     pub fn hit(&self, index: usize, ray: &Ray, t: f64, part: u32, shared: &SharedGeometry) -> SurfaceHit {
         let (point, object_position, mesh_uv) = self.surface_point(ray, t, part, shared);
         SurfaceHit {

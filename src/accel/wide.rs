@@ -237,6 +237,7 @@ impl WideBvh {
 
     /// The nearest `(t, part, primitive)` in `(0, ray.t_max)`; an exact tie
     /// goes to the earlier element, as in the linear scan.
+    #[inline(always)]
     pub fn nearest(
         &self,
         primitives: &[Primitive],
@@ -281,6 +282,7 @@ impl WideBvh {
 
     /// Whether anything lies along `ray` in `(0, ray.t_max)`, the primitive
     /// `hint` names tested first and set to the blocker found.
+    #[inline(always)]
     pub fn any(
         &self,
         primitives: &[Primitive],

@@ -41,6 +41,7 @@ pub struct OffsetHits {
 
 /// Where the offset rays of `differential` meet the surface at `hit`, or
 /// `None` when one runs parallel to the tangent plane.
+#[inline(always)]
 pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferential) -> Option<OffsetHits> {
     let one = |origin: DVec3, direction: DVec3| -> Option<OffsetHit> {
         let normal = hit.point.normal;
@@ -74,6 +75,7 @@ pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferenti
 
 /// The change of the hit primitive's texture coordinates towards the two
 /// offset hits.
+#[inline(always)]
 pub fn uv_footprint(world: &World, hit: &SurfaceHit, offsets: &OffsetHits) -> UvFootprint {
     let primitive = &world.primitives[hit.primitive];
     let transform = world.transform_of(hit.primitive);
@@ -116,6 +118,7 @@ fn facing(offset: &OffsetHit, facing: DVec3) -> DVec3 {
 }
 
 /// The differential of the mirror-reflected ray.
+#[inline(always)]
 pub fn reflected(incoming: &RayDifferential, offsets: &OffsetHits, facing_normal: DVec3) -> RayDifferential {
     RayDifferential {
         x_origin: offsets.x.position,
@@ -127,6 +130,7 @@ pub fn reflected(incoming: &RayDifferential, offsets: &OffsetHits, facing_normal
 
 /// The differential of the refracted ray for the index ratio `eta_ratio`,
 /// or `None` when an offset ray is totally reflected.
+#[inline(always)]
 pub fn refracted(
     incoming: &RayDifferential,
     offsets: &OffsetHits,

@@ -176,6 +176,7 @@ pub fn trace_camera_ray(
 
 /// [`trace_camera_ray`], telling `observer` every step.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn trace_camera_ray_observed<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
@@ -328,6 +329,7 @@ fn facing_normal(normal: DVec3, incoming: DVec3) -> DVec3 {
 /// decides whether the light is seen; any object blocks it, the hit object
 /// included, as in the report.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn shade_direct<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
@@ -450,6 +452,7 @@ struct ShadowSampler<'a> {
 /// occluded without a ray: no light from there reaches this side, and a ray
 /// towards them would start on the other side of an open surface.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn light_visibility(
     world: &World,
     settings: &RenderSettings,
@@ -530,6 +533,7 @@ fn light_visibility(
 /// At a false interface (leaving a dielectric that is not the innermost
 /// medium the ray is in) the ray goes on unbent and unshaded, without that
 /// medium; see [`super::media`].
+#[inline(always)]
 fn past_false_interface(
     world: &World,
     hit: &SurfaceHit,
@@ -593,6 +597,7 @@ enum Bend {
 }
 
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn spawn_secondary_rays<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,

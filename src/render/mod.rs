@@ -14,6 +14,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 mod adaptive;
+#[cfg(target_arch = "x86_64")]
+mod cpu;
 pub mod settings;
 pub mod stats;
 
@@ -216,9 +218,7 @@ pub fn render_image(
                 options.pixel_maps,
                 on_row_done,
                 cancel,
-                &|(x, y), scratch, stats| {
-                    unfolded_pixel_estimate(world, settings, x, y, scratch, stats, &mut NoObserver)
-                },
+                &|(x, y), scratch, stats| fixed_pixel_estimate(world, settings, x, y, scratch, stats),
             )
         }),
     };
@@ -451,6 +451,7 @@ pub fn estimate_pixel<O: TraceObserver>(
 
 /// [`estimate_pixel`] without folding the estimate into `stats` (its rays
 /// are counted there).
+#[inline(always)]
 fn unfolded_pixel_estimate<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
@@ -490,6 +491,25 @@ fn unfolded_pixel_estimate<O: TraceObserver>(
     }
 }
 
+/// [`unfolded_pixel_estimate`] for a render without an observer, by the
+/// build of the pixel loop for this CPU ([`cpu`]).
+#[inline(always)]
+fn fixed_pixel_estimate(
+    world: &World,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+) -> PixelEstimate {
+    #[cfg(target_arch = "x86_64")]
+    if cpu::has_avx2_and_fma() {
+        // SAFETY: the CPU has the features the function is compiled for.
+        return unsafe { cpu::pixel_estimate_avx2_fma(world, settings, x, y, scratch, stats) };
+    }
+    unfolded_pixel_estimate(world, settings, x, y, scratch, stats, &mut NoObserver)
+}
+
 /// Each of n samples covers about 1/sqrt(n) of the pixel's width (pbrt's
 /// scaling, with the same floor of 1/8): the spacing of the ray
 /// differentials that size texture footprints.
@@ -508,6 +528,7 @@ pub(crate) const REPLICATE_DIFFERENTIAL_SPACING: f64 = 0.125;
 /// its ray brings back, with a non-finite colour counted and taken as
 /// black.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn trace_pixel_sample<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
@@ -553,6 +574,7 @@ fn trace_pixel_sample<O: TraceObserver>(
 /// A pixel from one stratified (or Sobol) set of samples, the report's
 /// way. Its variance treats the samples as independent, an upper bound for
 /// a stratified set; at one sample it is the soft shadows' variance.
+#[inline(always)]
 fn single_set_pixel<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,

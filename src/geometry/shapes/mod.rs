@@ -45,7 +45,7 @@ impl Shape {
         }
     }
 
-    #[inline(never)]
+    #[inline(always)]
     fn nearest_hit_distance_of_longer_tests(&self, ray: &Ray) -> Option<f64> {
         match self {
             Shape::Sphere(s) => s.nearest_hit_distance(ray),

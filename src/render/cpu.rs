@@ -1,0 +1,115 @@
+//! The pixel loop built twice: for baseline x86-64 and for CPUs with AVX2
+//! and FMA, picked at run time.
+//!
+//! The default build must run on any x86-64 machine (the nodes a tile job
+//! lands on included), so nothing in the committed configuration asks for
+//! CPU features. Instead the whole per-pixel computation (camera rays,
+//! the tracer's work list, shading, soft-shadow estimates, the
+//! accelerators and shape tests) is inlined into one function compiled
+//! with `#[target_feature(enable = "avx2,fma")]`, and renders call it when
+//! the CPU has both features. Only code inlined into that function is
+//! compiled for them, which is why the tracer's hot functions are
+//! `#[inline(always)]` along the whole chain from
+//! [`super::unfolded_pixel_estimate`] down to the shape tests.
+//!
+//! The images are the same bits either way: Rust never contracts a
+//! multiply and an add into a fused one on its own, so the features change
+//! the instructions (three-operand VEX forms, `fma` for the explicit
+//! `mul_add`s, which round once on either path) but not one result.
+//! `avx2_build_gives_the_same_pixels_as_the_baseline_build` checks it on
+//! every kind of shading.
+//!
+//! `RTX_BASELINE_CPU=1` in the environment makes a render take the
+//! baseline build on any CPU (to compare the two; docs/performance.md).
+
+use super::{PixelEstimate, RowStats, unfolded_pixel_estimate};
+use crate::integrator::{NoObserver, TraceScratch};
+use crate::render::RenderSettings;
+use crate::world::World;
+
+/// Whether renders take the AVX2 and FMA build of the pixel loop: the CPU
+/// has both, and `RTX_BASELINE_CPU` is not set. Decided once per process.
+pub fn has_avx2_and_fma() -> bool {
+    use std::sync::OnceLock;
+    static DECISION: OnceLock<bool> = OnceLock::new();
+    *DECISION.get_or_init(|| {
+        std::env::var_os("RTX_BASELINE_CPU").is_none()
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+    })
+}
+
+/// [`unfolded_pixel_estimate`] compiled for AVX2 and FMA. Callers must
+/// have checked that the CPU has both ([`has_avx2_and_fma`]).
+#[target_feature(enable = "avx2,fma")]
+pub fn pixel_estimate_avx2_fma(
+    world: &World,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+) -> PixelEstimate {
+    unfolded_pixel_estimate(world, settings, x, y, scratch, stats, &mut NoObserver)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{SceneOverrides, load_scene_file};
+
+    /// Every pixel of scenes that use each part of the tracer (glass and
+    /// water with footprint-filtered textures, soft shadows, the capped
+    /// hyperboloid under a transform, a mesh, a BVH of many spheres) is
+    /// the same bits from both builds.
+    #[test]
+    fn avx2_build_gives_the_same_pixels_as_the_baseline_build() {
+        if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")) {
+            eprintln!("this CPU has no AVX2 and FMA: only the baseline build runs here");
+            return;
+        }
+        let scenes = env!("CARGO_MANIFEST_DIR").to_string() + "/scenes/";
+        let overrides = SceneOverrides {
+            width: Some(48),
+            height: Some(36),
+            ..SceneOverrides::default()
+        };
+        let mut compared = 0;
+        for name in [
+            "refract_02_glass",
+            "refract_01_water",
+            "hyperboloid_02",
+            "shadow_soft_01_low",
+            "mesh_glass",
+            "texture_galaxy",
+            "reflect_02",
+        ] {
+            let path = std::path::PathBuf::from(format!("{scenes}{name}.ron"));
+            let loaded = load_scene_file(&path, &overrides).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let (world, settings) = (&loaded.world, &loaded.settings);
+            let mut scratch = TraceScratch::default();
+            let (mut baseline_stats, mut avx2_stats) = (RowStats::default(), RowStats::default());
+            for y in 0..settings.camera.height {
+                for x in 0..settings.camera.width {
+                    let baseline = unfolded_pixel_estimate(
+                        world,
+                        settings,
+                        x,
+                        y,
+                        &mut scratch,
+                        &mut baseline_stats,
+                        &mut NoObserver,
+                    );
+                    // SAFETY: the features were detected above.
+                    let avx2 = unsafe {
+                        pixel_estimate_avx2_fma(world, settings, x, y, &mut scratch, &mut avx2_stats)
+                    };
+                    assert_eq!(baseline, avx2, "{name} pixel ({x}, {y})");
+                    compared += 1;
+                }
+            }
+            assert_eq!(baseline_stats.counts, avx2_stats.counts, "{name}: rays cast");
+        }
+        assert_eq!(compared, 7 * 48 * 36);
+    }
+}
