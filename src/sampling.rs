@@ -138,6 +138,7 @@ fn unit_from_u32(bits: u32) -> f64 {
 
 /// The position of sample `key.sample` of `count` inside its pixel, in
 /// [0, 1)^2. A single sample sits at the pixel centre (no anti-aliasing).
+#[inline(always)]
 pub fn pixel_sample(kind: SamplerKind, key: &SampleKey, count: u32) -> DVec2 {
     if count <= 1 {
         return DVec2::splat(0.5);
@@ -222,6 +223,7 @@ pub fn replicate_pixel_sample(
 
 /// One jittered sample in cell `sample` of a k x k grid when `count = k^2`,
 /// otherwise N-rooks: row `sample`, column given by a shuffle of the rows.
+#[inline(always)]
 pub fn stratified_sample(key: &SampleKey, count: u32) -> DVec2 {
     let jitter = DVec2::new(key.uniform(0), key.uniform(1));
     let side = integer_sqrt(count);

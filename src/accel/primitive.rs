@@ -167,7 +167,7 @@ impl PrimitiveShape {
     /// The nearest part hit in `(0, ray.t_max)` by an object-space ray,
     /// parts tried in order and a later part kept only when strictly
     /// nearer.
-    #[inline]
+    #[inline(always)]
     fn nearest_hit(&self, ray: &Ray, shared: &SharedGeometry) -> Option<(f64, u32)> {
         match self {
             PrimitiveShape::Single(shape) => shape.nearest_hit_distance(ray).map(|t| (t, SURFACE_PART)),
@@ -179,7 +179,7 @@ impl PrimitiveShape {
     /// Whether an object-space ray meets any part within `(0, ray.t_max)`:
     /// [`PrimitiveShape::nearest_hit`]`.is_some()`, stopping at the first
     /// part found.
-    #[inline]
+    #[inline(always)]
     fn hit_by(&self, ray: &Ray, shared: &SharedGeometry) -> bool {
         match self {
             PrimitiveShape::Single(shape) => shape.nearest_hit_distance(ray).is_some(),
@@ -351,6 +351,27 @@ impl Primitive {
         }
     }
 
+    /// The object-space surface point (and a mesh's interpolated texture
+    /// coordinates) at `(t, part)` of an object-space ray.
+    #[inline(always)]
+    fn object_surface_point(
+        &self,
+        ray: &Ray,
+        t: f64,
+        part: u32,
+        shared: &SharedGeometry,
+    ) -> (SurfacePoint, Option<DVec2>) {
+        match self.shape {
+            PrimitiveShape::Mesh(mesh) => {
+                let (point, uv) = shared.meshes[mesh as usize].surface_point(ray, part);
+                (point, Some(uv))
+            }
+            // By reference: a `Shape` is too large to copy per hit.
+            PrimitiveShape::Single(ref shape) => (shape.surface_point(ray, t), None),
+            PrimitiveShape::CappedHyperboloid(ref capped) => (capped.surface_point(part, ray, t), None),
+        }
+    }
+
     /// The world-space surface point and the object-space position at a
     /// `(t, part)` returned by [`Primitive::nearest_hit`].
     #[inline(always)]
@@ -361,22 +382,13 @@ impl Primitive {
         part: u32,
         shared: &SharedGeometry,
     ) -> (SurfacePoint, DVec3, Option<DVec2>) {
-        let local_surface = |local_ray: &Ray| match self.shape {
-            PrimitiveShape::Mesh(mesh) => {
-                let (point, uv) = shared.meshes[mesh as usize].surface_point(local_ray, part);
-                (point, Some(uv))
-            }
-            // By reference: a `Shape` is too large to copy per hit.
-            PrimitiveShape::Single(ref shape) => (shape.surface_point(local_ray, t), None),
-            PrimitiveShape::CappedHyperboloid(ref capped) => (capped.surface_point(part, local_ray, t), None),
-        };
         match self.transform(shared) {
             None => {
-                let (point, uv) = local_surface(ray);
+                let (point, uv) = self.object_surface_point(ray, t, part, shared);
                 (point, point.position, uv)
             }
             Some(transform) => {
-                let (local, uv) = local_surface(&transform.ray_to_object(ray));
+                let (local, uv) = self.object_surface_point(&transform.ray_to_object(ray), t, part, shared);
                 let position = transform.point_to_world(local.position);
                 let normal = transform.normal_to_world(local.normal);
                 let shading_normal = if local.shading_normal == local.normal {

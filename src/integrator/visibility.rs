@@ -28,7 +28,7 @@ impl DiscPoints {
     }
 
     /// Point `index` of the pattern.
-    #[inline]
+    #[inline(always)]
     pub fn point(&self, index: u32) -> DVec2 {
         concentric_disc(self.0.point(index))
     }
@@ -63,16 +63,33 @@ impl VisibilityEstimate {
     }
 }
 
-/// Estimates visibility from up to `ray_count` shadow rays, `occluded(i)`
+/// The shadow rays of one estimate: whether ray `index` is blocked. A
+/// closure is one; the tracer passes a type whose method is
+/// `#[inline(always)]`, since a closure's body is compiled on its own for
+/// the baseline CPU unless the optimiser chooses to inline it (see
+/// `render::cpu`).
+pub trait ShadowRays {
+    fn occluded(&mut self, index: u32) -> bool;
+}
+
+impl<F: FnMut(u32) -> bool> ShadowRays for F {
+    #[inline(always)]
+    fn occluded(&mut self, index: u32) -> bool {
+        self(index)
+    }
+}
+
+/// Estimates visibility from up to `ray_count` shadow rays, `rays`
 /// telling whether ray `i` is blocked.
+#[inline(always)]
 pub fn estimate_visibility(
     ray_count: u32,
     early_exit: bool,
-    mut occluded: impl FnMut(u32) -> bool,
+    mut rays: impl ShadowRays,
 ) -> VisibilityEstimate {
     let mut unoccluded = 0u32;
     for index in 0..ray_count {
-        if !occluded(index) {
+        if !rays.occluded(index) {
             unoccluded += 1;
         }
         let cast = index + 1;
@@ -127,6 +144,7 @@ pub fn replicate_scramble(scramble: u32, replicate: u32) -> u32 {
 /// pixel's target needs. Where the rays disagree but the replicate
 /// fractions happen to coincide, a quantisation floor (steps of one ray,
 /// as for pixels) keeps it from stopping on that coincidence.
+#[inline(always)]
 pub fn estimate_visibility_to_target(
     max_rays: u32,
     target: f64,

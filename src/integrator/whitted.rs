@@ -25,7 +25,7 @@ use super::RayCounts;
 use super::differentials::{self, OffsetHits};
 use super::media::MediumStack;
 use super::visibility::{
-    ADAPTIVE_SHADOW_REPLICATES, DiscPoints, MIN_ADAPTIVE_SHADOW_RAYS, VisibilityEstimate,
+    ADAPTIVE_SHADOW_REPLICATES, DiscPoints, MIN_ADAPTIVE_SHADOW_RAYS, ShadowRays, VisibilityEstimate,
     estimate_visibility, estimate_visibility_to_target, replicate_scramble,
 };
 use crate::accel::{ShadowBundle, SurfaceHit};
@@ -495,14 +495,15 @@ fn light_visibility(
     // without making their disc points.
     let lit_without_tests = bundle.meets_nothing_from(origin)
         && ball_clear_above_plane(light.position, light.radius, point.position, side);
-    let mut occluded_towards = |disc: glam::DVec2| {
-        let offset = disc * light.radius;
-        let target = light.position + disc_u * offset.x + disc_v * offset.y;
-        if point.side_towards(target - point.position) != side {
-            return true;
-        }
-        let shadow_ray = shadow_ray_from_offset_origin(origin, target, side);
-        world.occluded_in_bundle(bundle, &shadow_ray, hint)
+    let rays = DiscShadowRays {
+        world,
+        bundle,
+        point,
+        side,
+        origin,
+        light,
+        disc_u,
+        disc_v,
     };
     let estimate = match settings.sampling.budget {
         // Under a noise target the shading point's rays adapt too: enough
@@ -516,18 +517,72 @@ fn light_visibility(
                     DiscPoints::new(replicate_scramble(scramble, replicate as u32))
                 });
             estimate_visibility_to_target(ray_count, target, |replicate, index| {
-                !lit_without_tests && occluded_towards(patterns[replicate as usize].point(index))
+                !lit_without_tests && rays.occluded_towards(patterns[replicate as usize].point(index), hint)
             })
         }
         _ => {
             let pattern = DiscPoints::new(scramble);
-            estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
-                !lit_without_tests && occluded_towards(pattern.point(index))
-            })
+            if lit_without_tests {
+                estimate_visibility(ray_count, settings.sampling.early_exit, |_| false)
+            } else {
+                estimate_visibility(
+                    ray_count,
+                    settings.sampling.early_exit,
+                    PatternShadowRays {
+                        rays: &rays,
+                        pattern: &pattern,
+                        hint,
+                    },
+                )
+            }
         }
     };
     counts.shadow += u64::from(estimate.rays_cast);
     estimate
+}
+
+/// The shadow rays of one soft-shadow estimate: from one offset origin
+/// to points of the light's disc.
+struct DiscShadowRays<'a> {
+    world: &'a World,
+    bundle: &'a ShadowBundle,
+    point: &'a SurfacePoint,
+    side: DVec3,
+    origin: DVec3,
+    light: &'a Light,
+    disc_u: DVec3,
+    disc_v: DVec3,
+}
+
+impl DiscShadowRays<'_> {
+    /// Whether the ray to the point `disc` of the unit disc (scaled to the
+    /// light's) is blocked; a point below this side's horizon counts as
+    /// blocked. (A method rather than a closure so that it is inlined into
+    /// the pixel loop's CPU-specific build, see `render::cpu`.)
+    #[inline(always)]
+    fn occluded_towards(&self, disc: glam::DVec2, hint: &mut Option<u32>) -> bool {
+        let offset = disc * self.light.radius;
+        let target = self.light.position + self.disc_u * offset.x + self.disc_v * offset.y;
+        if self.point.side_towards(target - self.point.position) != self.side {
+            return true;
+        }
+        let shadow_ray = shadow_ray_from_offset_origin(self.origin, target, self.side);
+        self.world.occluded_in_bundle(self.bundle, &shadow_ray, hint)
+    }
+}
+
+/// The rays of [`DiscShadowRays`] to the points of one disc pattern.
+struct PatternShadowRays<'a, 'b> {
+    rays: &'a DiscShadowRays<'b>,
+    pattern: &'a DiscPoints,
+    hint: &'a mut Option<u32>,
+}
+
+impl ShadowRays for PatternShadowRays<'_, '_> {
+    #[inline(always)]
+    fn occluded(&mut self, index: u32) -> bool {
+        self.rays.occluded_towards(self.pattern.point(index), self.hint)
+    }
 }
 
 /// At a false interface (leaving a dielectric that is not the innermost

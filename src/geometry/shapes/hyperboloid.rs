@@ -40,7 +40,7 @@ impl HyperboloidSurface {
         DVec3::new(2.0 * p.x, -2.0 * self.slope * self.slope * p.y, 2.0 * p.z)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
         let (o, d) = (ray.origin, ray.direction);
         let s2 = self.slope * self.slope;

@@ -57,6 +57,7 @@ impl Shape {
     }
 
     /// The surface point at a `t` returned by `nearest_hit_distance`.
+    #[inline(always)]
     pub fn surface_point(&self, ray: &Ray, t: f64) -> SurfacePoint {
         match self {
             Shape::Sphere(s) => s.surface_point(ray, t),

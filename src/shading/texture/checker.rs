@@ -26,6 +26,7 @@ pub fn point(colors: [Color; 2], scale: f64, uv: DVec2) -> Color {
 }
 
 /// The checker averaged over the box that bounds `footprint` around `uv`.
+#[inline(always)]
 pub fn box_filtered(colors: [Color; 2], scale: f64, uv: DVec2, footprint: &UvFootprint) -> Color {
     let extent = (footprint.along_x.abs().max(footprint.along_y.abs())) * scale;
     let center = uv * scale;
@@ -42,6 +43,7 @@ fn square_wave_integral(x: f64) -> f64 {
 }
 
 /// The mean of `(-1)^floor(t)` over `[x - width/2, x + width/2]`.
+#[inline(always)]
 fn filtered_square_wave(x: f64, width: f64) -> f64 {
     // The triangle wave is computed to a few ulps of |x|; below a width of
     // many such ulps the difference quotient would be rounding noise, and

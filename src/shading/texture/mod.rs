@@ -129,6 +129,7 @@ impl Texture {
 
     /// The linear colour at surface coordinates `uv`, filtered over
     /// `footprint` (in surface coordinates) where the filter uses one.
+    #[inline(always)]
     pub fn evaluate(&self, uv: DVec2, footprint: Option<&UvFootprint>, images: &[ImageTexture]) -> Color {
         let uv = self.transformed_uv(uv);
         let footprint = footprint.map(|f| UvFootprint {
