@@ -608,16 +608,17 @@ fn past_false_interface(
         && leaving
         && current.media.current() != Some(material)
         && current.media.contains(material);
-    false_interface.then(|| {
-        let media = current.media.left(material);
-        PendingRay {
-            ray: hit.point.spawn_ray(current.ray.direction),
-            weight,
-            extinction: medium_absorption(world, &media),
-            media,
-            differential: passed_through(current.differential.as_ref(), offsets),
-            ..*current
-        }
+    if !false_interface {
+        return None;
+    }
+    let media = current.media.left(material);
+    Some(PendingRay {
+        ray: hit.point.spawn_ray(current.ray.direction),
+        weight,
+        extinction: medium_absorption(world, &media),
+        media,
+        differential: passed_through(current.differential.as_ref(), offsets),
+        ..*current
     })
 }
 
@@ -651,6 +652,61 @@ enum Bend {
     Straight,
 }
 
+/// What the secondary rays of one hit share, and the work list they go on.
+struct SecondaryRays<'a, O: TraceObserver> {
+    world: &'a World,
+    hit: &'a SurfaceHit,
+    parent: &'a PendingRay,
+    /// The parent's weight at the hit (with the segment's attenuation).
+    weight: Color,
+    offsets: Option<&'a OffsetHits>,
+    facing_at_hit: DVec3,
+    pending: &'a mut Vec<PendingRay>,
+    observer: &'a mut O,
+}
+
+impl<O: TraceObserver> SecondaryRays<'_, O> {
+    /// Queues the ray leaving the hit in `new_direction` with `share` of
+    /// the parent's weight, unless that weight falls below
+    /// [`MIN_RAY_WEIGHT`]. (A method rather than a closure so that it is
+    /// inlined into the pixel loop's CPU-specific build, see `render::cpu`.)
+    #[inline(always)]
+    fn push(
+        &mut self,
+        new_direction: DVec3,
+        share: Color,
+        kind: RayKind,
+        media: MediumStack,
+        falloff: f64,
+        bend: Bend,
+    ) {
+        let weight = self.weight * share;
+        let queued = weight.max_element() >= MIN_RAY_WEIGHT;
+        if O::ACTIVE {
+            self.observer.ray_queued(kind, share, weight, queued);
+        }
+        if queued {
+            let facing_at_hit = self.facing_at_hit;
+            self.pending.push(PendingRay {
+                ray: self.hit.point.spawn_ray(new_direction),
+                weight,
+                depth: self.parent.depth + 1,
+                kind,
+                extinction: medium_absorption(self.world, &media) + Color::splat(falloff),
+                media,
+                differential: match (self.parent.differential.as_ref(), self.offsets) {
+                    (Some(d), Some(o)) => match bend {
+                        Bend::Reflected => Some(differentials::reflected(d, o, facing_at_hit)),
+                        Bend::Refracted(eta) => differentials::refracted(d, o, facing_at_hit, eta),
+                        Bend::Straight => Some(differentials::passed_through(d, o)),
+                    },
+                    _ => None,
+                },
+            });
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn spawn_secondary_rays<O: TraceObserver>(
@@ -666,36 +722,15 @@ fn spawn_secondary_rays<O: TraceObserver>(
 ) {
     let direction = parent.ray.direction;
     let facing_at_hit = facing_normal(hit.point.normal, direction);
-    let mut push = |pending: &mut Vec<PendingRay>,
-                    new_direction: DVec3,
-                    share: Color,
-                    kind,
-                    media: MediumStack,
-                    falloff: f64,
-                    bend: Bend| {
-        let weight = weight * share;
-        let queued = weight.max_element() >= MIN_RAY_WEIGHT;
-        if O::ACTIVE {
-            observer.ray_queued(kind, share, weight, queued);
-        }
-        if queued {
-            pending.push(PendingRay {
-                ray: hit.point.spawn_ray(new_direction),
-                weight,
-                depth: parent.depth + 1,
-                kind,
-                extinction: medium_absorption(world, &media) + Color::splat(falloff),
-                media,
-                differential: match (parent.differential.as_ref(), offsets) {
-                    (Some(d), Some(o)) => match bend {
-                        Bend::Reflected => Some(differentials::reflected(d, o, facing_at_hit)),
-                        Bend::Refracted(eta) => differentials::refracted(d, o, facing_at_hit, eta),
-                        Bend::Straight => Some(differentials::passed_through(d, o)),
-                    },
-                    _ => None,
-                },
-            });
-        }
+    let mut spawner = SecondaryRays {
+        world,
+        hit,
+        parent,
+        weight,
+        offsets,
+        facing_at_hit,
+        pending,
+        observer,
     };
     let primitive = &world.primitives[hit.primitive];
     match material.refractive_index {
@@ -712,8 +747,7 @@ fn spawn_secondary_rays<O: TraceObserver>(
                 let reflectance = 2.0 * single / (1.0 + single);
                 if settings.mode.reflection {
                     let share = Color::splat(reflectance);
-                    push(
-                        pending,
+                    spawner.push(
                         reflect_on_side(direction, normal, side),
                         share,
                         RayKind::Reflection,
@@ -724,8 +758,7 @@ fn spawn_secondary_rays<O: TraceObserver>(
                 }
                 if settings.mode.refraction {
                     let share = Color::splat(1.0 - reflectance);
-                    push(
-                        pending,
+                    spawner.push(
                         direction,
                         share,
                         RayKind::Refraction,
@@ -760,8 +793,7 @@ fn spawn_secondary_rays<O: TraceObserver>(
             let cos_incident = (-direction.dot(normal)).clamp(0.0, 1.0);
             let reflectance = fresnel_dielectric(cos_incident, eta_ratio);
             if settings.mode.reflection {
-                push(
-                    pending,
+                spawner.push(
                     reflect_on_side(direction, normal, side),
                     Color::splat(reflectance),
                     RayKind::Reflection,
@@ -784,8 +816,7 @@ fn spawn_secondary_rays<O: TraceObserver>(
                             (direction * eta_ratio + side * (eta_ratio * cos_geometric - cos_t)).normalize();
                     }
                 }
-                push(
-                    pending,
+                spawner.push(
                     refracted,
                     Color::splat(1.0 - reflectance),
                     RayKind::Refraction,
@@ -804,8 +835,7 @@ fn spawn_secondary_rays<O: TraceObserver>(
             };
             let side = facing_normal(hit.point.normal, direction);
             let normal = shading_normal_on_side(&hit.point, side);
-            push(
-                pending,
+            spawner.push(
                 reflect_on_side(direction, normal, side),
                 Color::splat(material.reflectivity),
                 RayKind::Reflection,
