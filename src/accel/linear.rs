@@ -322,35 +322,48 @@ impl LinearScan {
         ray: &Ray,
     ) -> bool {
         debug_assert!(bundle.prepared_for(ray.origin));
-        bundle.always_blocked
-            || bundle
-                .spheres
-                .iter()
-                .any(|(sphere, terms)| sphere.nearest_hit_distance_with(*terms, ray).is_some())
-            || bundle
-                .planes
-                .iter()
-                .any(|&(normal, term)| plane_hit_parameter_with(term, normal, ray).is_some())
-            || bundle
-                .others
-                .iter()
-                .any(|&position| Self::other_blocks(&self.others[position as usize], primitives, shared, ray))
+        // Plain loops rather than `Iterator::any`, which the optimiser
+        // left out of line (and so out of the CPU-specific build).
+        if bundle.always_blocked {
+            return true;
+        }
+        for (sphere, terms) in &bundle.spheres {
+            if sphere.nearest_hit_distance_with(*terms, ray).is_some() {
+                return true;
+            }
+        }
+        for &(normal, term) in &bundle.planes {
+            if plane_hit_parameter_with(term, normal, ray).is_some() {
+                return true;
+            }
+        }
+        for &position in &bundle.others {
+            if Self::other_blocks(&self.others[position as usize], primitives, shared, ray) {
+                return true;
+            }
+        }
+        false
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.
     #[inline(always)]
     pub fn occluded(&self, primitives: &[Primitive], shared: &SharedGeometry, ray: &Ray) -> bool {
-        self.spheres
-            .iter()
-            .any(|scanned| scanned.sphere.nearest_hit_distance(ray).is_some())
-            || self
-                .planes
-                .iter()
-                .any(|plane| plane_hit_parameter(ray, plane.point, plane.normal).is_some())
-            || self
-                .others
-                .iter()
-                .any(|other| Self::other_blocks(other, primitives, shared, ray))
+        for scanned in &self.spheres {
+            if scanned.sphere.nearest_hit_distance(ray).is_some() {
+                return true;
+            }
+        }
+        for plane in &self.planes {
+            if plane_hit_parameter(ray, plane.point, plane.normal).is_some() {
+                return true;
+            }
+        }
+        for other in &self.others {
+            if Self::other_blocks(other, primitives, shared, ray) {
+                return true;
+            }
+        }
+        false
     }
 }
 

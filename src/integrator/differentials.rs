@@ -43,33 +43,37 @@ pub struct OffsetHits {
 /// `None` when one runs parallel to the tangent plane.
 #[inline(always)]
 pub fn offset_hits(world: &World, hit: &SurfaceHit, differential: &RayDifferential) -> Option<OffsetHits> {
-    let one = |origin: DVec3, direction: DVec3| -> Option<OffsetHit> {
-        let normal = hit.point.normal;
-        let denominator = normal.dot(direction);
-        if denominator == 0.0 {
-            return None;
-        }
-        let t = normal.dot(hit.point.position - origin) / denominator;
-        let position = origin + direction * t;
-        if !position.is_finite() {
-            return None;
-        }
-        let primitive = &world.primitives[hit.primitive];
-        let own_normal = if primitive.shape.part_is_flat(hit.part) {
-            normal
-        } else {
-            primitive
-                .normal_continued_to(position, hit.part, &world.shared)
-                .map_or(normal, |n| if n.dot(normal) < 0.0 { -n } else { n })
-        };
-        Some(OffsetHit {
-            position,
-            normal: own_normal,
-        })
-    };
     Some(OffsetHits {
-        x: one(differential.x_origin, differential.x_direction)?,
-        y: one(differential.y_origin, differential.y_direction)?,
+        x: offset_hit(world, hit, differential.x_origin, differential.x_direction)?,
+        y: offset_hit(world, hit, differential.y_origin, differential.y_direction)?,
+    })
+}
+
+/// Where the offset ray from `origin` in `direction` meets the tangent
+/// plane of `hit`, with the surface's normal continued to that point.
+#[inline(always)]
+fn offset_hit(world: &World, hit: &SurfaceHit, origin: DVec3, direction: DVec3) -> Option<OffsetHit> {
+    let normal = hit.point.normal;
+    let denominator = normal.dot(direction);
+    if denominator == 0.0 {
+        return None;
+    }
+    let t = normal.dot(hit.point.position - origin) / denominator;
+    let position = origin + direction * t;
+    if !position.is_finite() {
+        return None;
+    }
+    let primitive = &world.primitives[hit.primitive];
+    let own_normal = if primitive.shape.part_is_flat(hit.part) {
+        normal
+    } else {
+        primitive
+            .normal_continued_to(position, hit.part, &world.shared)
+            .map_or(normal, |n| if n.dot(normal) < 0.0 { -n } else { n })
+    };
+    Some(OffsetHit {
+        position,
+        normal: own_normal,
     })
 }
 

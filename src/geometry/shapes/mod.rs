@@ -138,6 +138,7 @@ impl Shape {
     /// `dndv`), without a second intersection. `None` where the gradient
     /// vanishes (a sphere's centre, a hyperboloid's axis at the waist's
     /// height).
+    #[inline(always)]
     pub fn normal_continued_to(&self, point: glam::DVec3) -> Option<glam::DVec3> {
         match self {
             Shape::Sphere(s) => (point - s.center).try_normalize(),
