@@ -350,6 +350,7 @@ pub fn owen_scramble(x: u32, seed: u32) -> u32 {
 }
 
 /// Point `index` of the Owen-scrambled 2-D Sobol sequence, in [0, 1)^2.
+#[inline(always)]
 pub fn sobol_owen_2d(index: u32, seed: u32) -> DVec2 {
     OwenScrambledSobol::new(seed).point(index)
 }
@@ -382,6 +383,7 @@ impl OwenScrambledSobol {
 
 /// Area-preserving map from the unit square to the unit disc (Shirley and
 /// Chiu's concentric mapping): strata of the square stay compact on the disc.
+#[inline(always)]
 pub fn concentric_disc(u: DVec2) -> DVec2 {
     let offset = u * 2.0 - DVec2::ONE;
     if offset == DVec2::ZERO {

@@ -55,7 +55,7 @@ impl CappedHyperboloid {
     }
 
     /// A cap's disc: `BOTTOM_CAP_PART` or `TOP_CAP_PART`.
-    #[inline]
+    #[inline(always)]
     fn cap(&self, part: u32) -> Disc {
         if part == BOTTOM_CAP_PART {
             Disc {
@@ -84,7 +84,7 @@ impl CappedHyperboloid {
     /// Whether any of the three parts lies along the object-space ray
     /// within `(0, ray.t_max)`: the surface first, the discs only when it
     /// misses (a shadow ray needs no nearest part).
-    #[inline]
+    #[inline(always)]
     fn hit_by(&self, ray: &Ray) -> bool {
         self.surface.nearest_hit_distance(ray).is_some()
             || self.cap(BOTTOM_CAP_PART).nearest_hit_distance(ray).is_some()
@@ -94,7 +94,7 @@ impl CappedHyperboloid {
     /// The nearest `(t, part)` of the three parts (in object space), tried
     /// in order and a later part kept only when strictly nearer; each part
     /// tested directly, not through the shape dispatch.
-    #[inline]
+    #[inline(always)]
     fn nearest_hit(&self, ray: &Ray) -> Option<(f64, u32)> {
         let mut limited = *ray;
         let mut best = None;

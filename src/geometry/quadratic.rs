@@ -21,7 +21,7 @@ pub enum QuadraticRoots {
 /// Degenerate cases never produce NaN: `a = 0` falls back to the linear
 /// equation, and `a = h = 0` (a line lying in the surface, or no equation at
 /// all) has no isolated root.
-#[inline]
+#[inline(always)]
 pub fn quadratic_roots(a: f64, h: f64, c: f64, discriminant: f64) -> QuadraticRoots {
     if a == 0.0 {
         if h == 0.0 {
@@ -53,7 +53,7 @@ pub fn quadratic_roots(a: f64, h: f64, c: f64, discriminant: f64) -> QuadraticRo
 }
 
 /// The smallest root in `(0, t_max)`, if any.
-#[inline]
+#[inline(always)]
 pub fn nearest_root_in_range(roots: QuadraticRoots, t_max: f64) -> Option<f64> {
     let accept = |t: f64| t > 0.0 && t < t_max;
     match roots {

@@ -14,13 +14,14 @@ pub struct Disc {
 }
 
 impl Disc {
-    #[inline]
+    #[inline(always)]
     pub fn nearest_hit_distance(&self, ray: &Ray) -> Option<f64> {
         let t = plane_hit_parameter(ray, self.center, self.normal)?;
         let offset = ray.at(t) - self.center;
         (offset.length_squared() <= self.radius * self.radius).then_some(t)
     }
 
+    #[inline(always)]
     pub fn surface_point(&self, ray: &Ray, t: f64) -> SurfacePoint {
         point_on_plane(ray, t, self.center, self.normal)
     }

@@ -67,6 +67,7 @@ impl HyperboloidSurface {
 
     /// The hit refined by one Newton step along the gradient onto the
     /// surface, with the outward (away from the axis) normal.
+    #[inline(always)]
     pub fn surface_point(&self, ray: &Ray, t: f64) -> SurfacePoint {
         let raw = ray.at(t);
         let gradient = self.gradient(raw);

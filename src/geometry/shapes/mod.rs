@@ -117,6 +117,7 @@ impl Shape {
 
     /// Texture coordinates of an object-space point on the shape; see
     /// `docs/scene-format.md` for each shape's mapping.
+    #[inline(always)]
     pub fn texture_coordinates(&self, point: glam::DVec3) -> glam::DVec2 {
         match self {
             Shape::Sphere(s) => s.texture_coordinates(point),
