@@ -14,6 +14,7 @@
 //! - [`integrator`]: the colour along a camera ray.
 //! - [`sampling`]: deterministic sample patterns keyed by pixel and seed.
 //! - [`camera`], [`film`], [`render`]: the render loop and its settings.
+//! - [`cpu_features`]: the run-time choice of code built for newer CPUs.
 //! - [`output`], [`provenance`]: atomic image files that say where they
 //!   came from.
 //! - [`scene`]: scene files to a validated world.
@@ -31,6 +32,7 @@ pub mod analysis;
 pub mod bounded_read;
 pub mod camera;
 pub mod color;
+pub mod cpu_features;
 pub mod farm;
 pub mod film;
 pub mod geometry;

@@ -18,7 +18,8 @@
 //! too, so the report's early exit, which looks only at the first 15 or 40
 //! rays, sees points spread over the whole disc rather than one corner of it.
 
-use crate::geometry::math::sin_cos_within_quarter_pi;
+use crate::geometry::lanes::{F64x4, LANES, Lane};
+use crate::geometry::math::sin_cos_within_quarter_pi_lanes;
 use glam::DVec2;
 
 /// How pixel sample positions are chosen.
@@ -132,6 +133,7 @@ fn unit_from_bits(bits: u64) -> f64 {
 }
 
 /// A 32-bit value as a number in [0, 1).
+#[inline(always)]
 fn unit_from_u32(bits: u32) -> f64 {
     f64::from(bits) * (1.0 / 4_294_967_296.0)
 }
@@ -290,6 +292,7 @@ pub fn permute(index: u32, length: u32, seed: u32) -> u32 {
 }
 
 /// Sobol dimension 0 (van der Corput) as a 32-bit fraction.
+#[inline(always)]
 fn sobol_dimension_0(index: u32) -> u32 {
     index.reverse_bits()
 }
@@ -298,6 +301,7 @@ fn sobol_dimension_0(index: u32) -> u32 {
 /// `v[0] = 2^31`, `v[i] = v[i-1] ^ (v[i-1] >> 1)`. The first
 /// [`SOBOL_TABLE_SIZE`] values come from a table built at compile time (a
 /// soft shadow asks for the same prefix at every shading point).
+#[inline(always)]
 fn sobol_dimension_1(index: u32) -> u32 {
     match SOBOL_DIMENSION_1_TABLE.get(index as usize) {
         Some(&value) => value,
@@ -334,17 +338,21 @@ static SOBOL_DIMENSION_1_TABLE: [u32; SOBOL_TABLE_SIZE] = {
 
 /// Laine-Karras style hash that is a nested uniform scramble when applied to
 /// bit-reversed values.
+#[inline(always)]
 fn laine_karras_permutation(mut x: u32, seed: u32) -> u32 {
     x = x.wrapping_add(seed);
-    x ^= x.wrapping_mul(0x6c50_b47c);
-    x ^= x.wrapping_mul(0xb82f_1e52);
-    x ^= x.wrapping_mul(0xc7af_e638);
-    x ^= x.wrapping_mul(0x8d22_f6e6);
+    for factor in LAINE_KARRAS_FACTORS {
+        x ^= x.wrapping_mul(factor);
+    }
     x
 }
 
+/// The multipliers of [`laine_karras_permutation`], in order.
+const LAINE_KARRAS_FACTORS: [u32; 4] = [0x6c50_b47c, 0xb82f_1e52, 0xc7af_e638, 0x8d22_f6e6];
+
 /// Owen scrambling of a 32-bit fraction (Burley, "Practical Hash-based Owen
 /// Scrambling", JCGT 2020).
+#[inline(always)]
 pub fn owen_scramble(x: u32, seed: u32) -> u32 {
     laine_karras_permutation(x.reverse_bits(), seed).reverse_bits()
 }
@@ -372,12 +380,34 @@ impl OwenScrambledSobol {
     }
 
     /// Point `index`, in [0, 1)^2.
-    #[inline]
+    #[inline(always)]
     pub fn point(&self, index: u32) -> DVec2 {
         DVec2::new(
             unit_from_u32(owen_scramble(sobol_dimension_0(index), self.seed_x)),
             unit_from_u32(owen_scramble(sobol_dimension_1(index), self.seed_y)),
         )
+    }
+
+    /// Points `first .. first + DISC_POINT_BATCH`: [`OwenScrambledSobol::point`]
+    /// lane by lane, the same bits.
+    #[inline(always)]
+    pub fn point_batch(&self, first: u32) -> [DVec2; DISC_POINT_BATCH] {
+        std::array::from_fn(|lane| self.point(first.wrapping_add(lane as u32)))
+    }
+
+    /// [`concentric_disc`] of points `first .. first + DISC_POINT_BATCH`:
+    /// the soft-shadow disc points, made four at a time in vector lanes
+    /// (the scrambles, the disc map and the conversions all in AVX2
+    /// registers where the CPU has them). The same bits as one at a time.
+    #[inline(always)]
+    pub fn disc_point_batch(&self, first: u32) -> [DVec2; DISC_POINT_BATCH] {
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu_features::has_avx2_and_fma() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            let (x, y) = unsafe { disc_point_batch_avx2(self, first) };
+            return std::array::from_fn(|lane| DVec2::new(x[lane], y[lane]));
+        }
+        concentric_disc_batch(self.point_batch(first))
     }
 }
 
@@ -385,20 +415,131 @@ impl OwenScrambledSobol {
 /// Chiu's concentric mapping): strata of the square stay compact on the disc.
 #[inline(always)]
 pub fn concentric_disc(u: DVec2) -> DVec2 {
-    let offset = u * 2.0 - DVec2::ONE;
-    if offset == DVec2::ZERO {
-        return DVec2::ZERO;
-    }
+    let (x, y) = concentric_disc_lanes(u.x, u.y);
+    DVec2::new(x, y)
+}
+
+/// [`concentric_disc`] of one point or of several side by side
+/// ([`Lane`]). Each branch of the map is a select between values computed
+/// in every lane, and the chosen values are those the branches compute.
+#[inline(always)]
+fn concentric_disc_lanes<T: Lane>(u_x: T, u_y: T) -> (T, T) {
+    let (one, two, zero) = (u_x.constant(1.0), u_x.constant(2.0), u_x.constant(0.0));
+    let offset_x = u_x * two - one;
+    let offset_y = u_y * two - one;
     // The angle is pi/4 (y/x) in the left and right quarters, and pi/2 -
     // pi/4 (x/y) in the others, whose cosine and sine are the sine and
     // cosine of pi/4 (x/y): either way an angle within pi/4 of zero.
-    if offset.x.abs() > offset.y.abs() {
-        let (sine, cosine) = sin_cos_within_quarter_pi(std::f64::consts::FRAC_PI_4 * (offset.y / offset.x));
-        DVec2::new(cosine, sine) * offset.x
-    } else {
-        let (sine, cosine) = sin_cos_within_quarter_pi(std::f64::consts::FRAC_PI_4 * (offset.x / offset.y));
-        DVec2::new(sine, cosine) * offset.y
+    let sideways = offset_x.abs().greater_than(offset_y.abs());
+    let along = T::select(sideways, offset_x, offset_y);
+    let across = T::select(sideways, offset_y, offset_x);
+    // At the centre the ratio is 0/0, NaN until the last select puts the
+    // centre there. (Selecting a finite ratio first would let the compiler
+    // turn the select into a branch around the division.)
+    let centre = T::both(offset_x.equal(zero), offset_y.equal(zero));
+    let angle = u_x.constant(std::f64::consts::FRAC_PI_4) * (across / along);
+    let (sine, cosine) = sin_cos_within_quarter_pi_lanes(angle);
+    let x = T::select(sideways, cosine, sine) * along;
+    let y = T::select(sideways, sine, cosine) * along;
+    (T::select(centre, zero, x), T::select(centre, zero, y))
+}
+
+/// Points a soft shadow's disc pattern makes at a time.
+pub const DISC_POINT_BATCH: usize = LANES;
+
+/// [`concentric_disc`] of four points at once, in portable vector lanes
+/// ([`F64x4`]): the same bits as four calls.
+#[inline(always)]
+pub fn concentric_disc_batch(u: [DVec2; DISC_POINT_BATCH]) -> [DVec2; DISC_POINT_BATCH] {
+    let (x, y) = concentric_disc_lanes(F64x4(u.map(|p| p.x)), F64x4(u.map(|p| p.y)));
+    std::array::from_fn(|lane| DVec2::new(x.0[lane], y.0[lane]))
+}
+
+/// [`OwenScrambledSobol::disc_point_batch`] in AVX2 registers: the eight
+/// 32-bit Sobol values of four points (both dimensions) are scrambled in
+/// one register, turned into fractions, and mapped to the disc by
+/// [`concentric_disc_lanes`] in AVX lanes. Compiled for AVX2 and FMA
+/// (inlined into the CPU-specific pixel loop; one call from the baseline
+/// one). Callers must have checked that the CPU has both.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn disc_point_batch_avx2(
+    sequence: &OwenScrambledSobol,
+    first: u32,
+) -> ([f64; DISC_POINT_BATCH], [f64; DISC_POINT_BATCH]) {
+    use crate::geometry::lanes::avx::F64x4Avx;
+    use std::arch::x86_64::*;
+    let index = |lane: usize| first.wrapping_add(lane as u32);
+    // Lanes 0-3: dimension 0 of the four points; lanes 4-7: dimension 1.
+    let values = [
+        sobol_dimension_0(index(0)),
+        sobol_dimension_0(index(1)),
+        sobol_dimension_0(index(2)),
+        sobol_dimension_0(index(3)),
+        sobol_dimension_1(index(0)),
+        sobol_dimension_1(index(1)),
+        sobol_dimension_1(index(2)),
+        sobol_dimension_1(index(3)),
+    ];
+    let (seed_x, seed_y) = (sequence.seed_x as i32, sequence.seed_y as i32);
+    // Bit reversal of each 32-bit lane: bytes reversed in each lane, and
+    // the bits of each byte reversed by two nibble tables.
+    let reverse_bits = |v: __m256i| {
+        let byte_order = _mm256_setr_epi8(
+            3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12, 3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15,
+            14, 13, 12,
+        );
+        // Nibble n reversed, in the low and in the high nibble.
+        let low_reversed = _mm256_setr_epi8(
+            0x0, 0x8, 0x4, 0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf, 0x0, 0x8, 0x4,
+            0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf,
+        );
+        let high_reversed = _mm256_slli_epi16::<4>(low_reversed);
+        let nibble = _mm256_set1_epi8(0x0f);
+        let swapped = _mm256_shuffle_epi8(v, byte_order);
+        let low = _mm256_and_si256(swapped, nibble);
+        let high = _mm256_and_si256(_mm256_srli_epi16::<4>(swapped), nibble);
+        _mm256_or_si256(
+            _mm256_shuffle_epi8(high_reversed, low),
+            _mm256_shuffle_epi8(low_reversed, high),
+        )
+    };
+    // SAFETY: the caller checked the CPU; the loads read 8 u32s.
+    let scrambled = unsafe {
+        let v = _mm256_loadu_si256(values.as_ptr().cast());
+        // owen_scramble: the Laine-Karras hash of the reversed value,
+        // reversed back.
+        let mut x = reverse_bits(v);
+        x = _mm256_add_epi32(
+            x,
+            _mm256_setr_epi32(seed_x, seed_x, seed_x, seed_x, seed_y, seed_y, seed_y, seed_y),
+        );
+        for factor in LAINE_KARRAS_FACTORS {
+            x = _mm256_xor_si256(x, _mm256_mullo_epi32(x, _mm256_set1_epi32(factor as i32)));
+        }
+        reverse_bits(x)
+    };
+    // unit_from_u32 exactly: u32 -> f64 (through i32 with the top bit
+    // flipped, plus 2^31), times 2^-32.
+    let fraction = |half: __m128i| {
+        let signed = _mm_xor_si128(half, _mm_set1_epi32(i32::MIN));
+        let value = _mm256_add_pd(_mm256_cvtepi32_pd(signed), _mm256_set1_pd(2_147_483_648.0));
+        _mm256_mul_pd(value, _mm256_set1_pd(1.0 / 4_294_967_296.0))
+    };
+    let mut u_x = [0.0; DISC_POINT_BATCH];
+    let mut u_y = [0.0; DISC_POINT_BATCH];
+    // SAFETY: as above; the stores write 4 f64s each.
+    unsafe {
+        _mm256_storeu_pd(u_x.as_mut_ptr(), fraction(_mm256_castsi256_si128(scrambled)));
+        _mm256_storeu_pd(
+            u_y.as_mut_ptr(),
+            fraction(_mm256_extracti128_si256::<1>(scrambled)),
+        );
     }
+    // SAFETY: the caller checked the CPU.
+    let (x, y) = concentric_disc_lanes(unsafe { F64x4Avx::load(u_x) }, unsafe { F64x4Avx::load(u_y) });
+    (x.to_array(), y.to_array())
 }
 
 #[cfg(test)]
@@ -586,6 +727,73 @@ mod tests {
         let mean: f64 = (0..n).map(|i| key(i).uniform(0)).sum::<f64>() / f64::from(n);
         // Standard error of the mean is 1/sqrt(12 n) ~ 0.0009; allow 5 sigma.
         assert!((mean - 0.5).abs() < 0.0046, "{mean}");
+    }
+
+    /// Points of the unit square that exercise every branch of the
+    /// concentric map: the centre, the diagonals, the edges, and Owen-
+    /// scrambled Sobol points.
+    fn square_points() -> Vec<DVec2> {
+        let mut points = vec![
+            DVec2::splat(0.5),
+            DVec2::ZERO,
+            DVec2::new(1.0, 0.5),
+            DVec2::new(0.5, 0.0),
+            DVec2::new(0.75, 0.75),
+            DVec2::new(0.25, 0.75),
+            DVec2::new(0.5, 0.9),
+            DVec2::new(0.1, 0.5),
+        ];
+        for scramble in [0u32, 1, 0xdead_beef] {
+            points.extend((0..64).map(|index| OwenScrambledSobol::new(scramble).point(index)));
+        }
+        points
+    }
+
+    #[test]
+    fn batched_disc_points_are_the_bits_of_single_ones() {
+        for chunk in square_points().chunks_exact(DISC_POINT_BATCH) {
+            let u: [DVec2; DISC_POINT_BATCH] = chunk.try_into().expect("a chunk of the batch size");
+            let single = u.map(concentric_disc);
+            // The portable lanes, and whichever form this CPU takes.
+            let (x, y) = concentric_disc_lanes(F64x4(u.map(|p| p.x)), F64x4(u.map(|p| p.y)));
+            let batched = concentric_disc_batch(u);
+            for lane in 0..DISC_POINT_BATCH {
+                assert_eq!(x.0[lane].to_bits(), single[lane].x.to_bits(), "{:?}", u[lane]);
+                assert_eq!(y.0[lane].to_bits(), single[lane].y.to_bits(), "{:?}", u[lane]);
+                assert_eq!(
+                    batched[lane].x.to_bits(),
+                    single[lane].x.to_bits(),
+                    "{:?}",
+                    u[lane]
+                );
+                assert_eq!(
+                    batched[lane].y.to_bits(),
+                    single[lane].y.to_bits(),
+                    "{:?}",
+                    u[lane]
+                );
+            }
+        }
+        assert_eq!(concentric_disc(DVec2::splat(0.5)), DVec2::ZERO);
+    }
+
+    #[test]
+    fn batched_sobol_points_are_the_bits_of_single_ones() {
+        for scramble in [0u32, 7, u32::MAX] {
+            let sequence = OwenScrambledSobol::new(scramble);
+            for first in [0u32, 4, 100, 1020, 1022, u32::MAX - 2] {
+                let batch = sequence.point_batch(first);
+                // Whichever form this CPU takes (AVX2 registers or the
+                // portable lanes).
+                let disc = sequence.disc_point_batch(first);
+                for lane in 0..DISC_POINT_BATCH {
+                    let single = sequence.point(first.wrapping_add(lane as u32));
+                    assert_eq!(batch[lane], single);
+                    assert_eq!(disc[lane].x.to_bits(), concentric_disc(single).x.to_bits());
+                    assert_eq!(disc[lane].y.to_bits(), concentric_disc(single).y.to_bits());
+                }
+            }
+        }
     }
 
     #[test]

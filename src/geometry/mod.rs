@@ -7,6 +7,7 @@
 //!
 //! - [`ray`]: rays, surface points and the one rule that offsets secondary
 //!   ray origins past the error bound of a hit.
+//! - [`lanes`]: four numbers side by side, for code run on one or four.
 //! - [`math`]: guarded `sqrt`/`acos`, exact products, tangent frames.
 //! - [`quadratic`]: the stable quadratic solution every quadric uses.
 //! - [`transform`]: object-from-world maps, inverted once at load.
@@ -15,6 +16,7 @@
 //! - [`triangle`]: watertight ray/triangle intersection for meshes.
 
 pub mod bounds;
+pub mod lanes;
 pub mod math;
 pub mod quadratic;
 pub mod ray;

@@ -15,7 +15,7 @@
 
 use glam::DVec2;
 
-use crate::sampling::{OwenScrambledSobol, concentric_disc};
+use crate::sampling::{DISC_POINT_BATCH, OwenScrambledSobol, concentric_disc};
 
 /// The soft-shadow disc pattern with one scramble: the one point set every
 /// soft shadow uses, on the unit disc.
@@ -31,6 +31,13 @@ impl DiscPoints {
     #[inline(always)]
     pub fn point(&self, index: u32) -> DVec2 {
         concentric_disc(self.0.point(index))
+    }
+
+    /// Points `first .. first + DISC_POINT_BATCH` of the pattern, made
+    /// together in vector lanes: [`DiscPoints::point`] of each, bit for bit.
+    #[inline(always)]
+    pub fn point_batch(&self, first: u32) -> [DVec2; DISC_POINT_BATCH] {
+        self.0.disc_point_batch(first)
     }
 }
 

@@ -34,7 +34,7 @@ use crate::geometry::bounds::ball_clear_above_plane;
 use crate::geometry::math::orthonormal_basis;
 use crate::geometry::ray::{Ray, RayDifferential, SurfacePoint, shadow_ray_from_offset_origin};
 use crate::render::{RenderSettings, SampleBudget};
-use crate::sampling::{FIRST_SHADING_DIMENSION, SampleKey};
+use crate::sampling::{DISC_POINT_BATCH, FIRST_SHADING_DIMENSION, SampleKey};
 use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
 use crate::shading::light::Light;
 use crate::shading::material::Material;
@@ -528,11 +528,7 @@ fn light_visibility(
                 estimate_visibility(
                     ray_count,
                     settings.sampling.early_exit,
-                    PatternShadowRays {
-                        rays: &rays,
-                        pattern: &pattern,
-                        hint,
-                    },
+                    PatternShadowRays::new(&rays, &pattern, hint),
                 )
             }
         }
@@ -571,17 +567,46 @@ impl DiscShadowRays<'_> {
     }
 }
 
-/// The rays of [`DiscShadowRays`] to the points of one disc pattern.
+/// The rays of [`DiscShadowRays`] to the points of one disc pattern. The
+/// estimate asks for the rays in order from 0, so the points are made
+/// [`DISC_POINT_BATCH`] at a time, in vector lanes; an estimate that stops
+/// early leaves at most the rest of one batch unused.
 struct PatternShadowRays<'a, 'b> {
     rays: &'a DiscShadowRays<'b>,
     pattern: &'a DiscPoints,
     hint: &'a mut Option<u32>,
+    /// Points `batch_start .. batch_start + DISC_POINT_BATCH`, once
+    /// `batch_made`.
+    batch: [glam::DVec2; DISC_POINT_BATCH],
+    batch_start: u32,
+    batch_made: bool,
+}
+
+impl<'a, 'b> PatternShadowRays<'a, 'b> {
+    #[inline(always)]
+    fn new(rays: &'a DiscShadowRays<'b>, pattern: &'a DiscPoints, hint: &'a mut Option<u32>) -> Self {
+        PatternShadowRays {
+            rays,
+            pattern,
+            hint,
+            batch: [glam::DVec2::ZERO; DISC_POINT_BATCH],
+            batch_start: 0,
+            batch_made: false,
+        }
+    }
 }
 
 impl ShadowRays for PatternShadowRays<'_, '_> {
     #[inline(always)]
     fn occluded(&mut self, index: u32) -> bool {
-        self.rays.occluded_towards(self.pattern.point(index), self.hint)
+        let mut lane = index.wrapping_sub(self.batch_start) as usize;
+        if !self.batch_made || lane >= DISC_POINT_BATCH {
+            self.batch = self.pattern.point_batch(index);
+            self.batch_start = index;
+            self.batch_made = true;
+            lane = 0;
+        }
+        self.rays.occluded_towards(self.batch[lane], self.hint)
     }
 }
 

@@ -20,27 +20,17 @@
 //! every kind of shading.
 //!
 //! `RTX_BASELINE_CPU=1` in the environment makes a render take the
-//! baseline build on any CPU (to compare the two; docs/performance.md).
+//! baseline build on any CPU (to compare the two; docs/performance.md);
+//! the decision is [`crate::cpu_features::has_avx2_and_fma`].
 
 use super::{PixelEstimate, RowStats, unfolded_pixel_estimate};
 use crate::integrator::{NoObserver, TraceScratch};
 use crate::render::RenderSettings;
 use crate::world::World;
 
-/// Whether renders take the AVX2 and FMA build of the pixel loop: the CPU
-/// has both, and `RTX_BASELINE_CPU` is not set. Decided once per process.
-pub fn has_avx2_and_fma() -> bool {
-    use std::sync::OnceLock;
-    static DECISION: OnceLock<bool> = OnceLock::new();
-    *DECISION.get_or_init(|| {
-        std::env::var_os("RTX_BASELINE_CPU").is_none()
-            && std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-    })
-}
-
 /// [`unfolded_pixel_estimate`] compiled for AVX2 and FMA. Callers must
-/// have checked that the CPU has both ([`has_avx2_and_fma`]).
+/// have checked that the CPU has both
+/// ([`crate::cpu_features::has_avx2_and_fma`]).
 #[target_feature(enable = "avx2,fma")]
 pub fn pixel_estimate_avx2_fma(
     world: &World,

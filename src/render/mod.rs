@@ -503,7 +503,7 @@ fn fixed_pixel_estimate(
     stats: &mut RowStats,
 ) -> PixelEstimate {
     #[cfg(target_arch = "x86_64")]
-    if cpu::has_avx2_and_fma() {
+    if crate::cpu_features::has_avx2_and_fma() {
         // SAFETY: the CPU has the features the function is compiled for.
         return unsafe { cpu::pixel_estimate_avx2_fma(world, settings, x, y, scratch, stats) };
     }

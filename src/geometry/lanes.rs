@@ -1,0 +1,326 @@
+//! Numbers side by side: code written once over [`Lane`] runs on one `f64`
+//! or on four at a time.
+//!
+//! A soft shadow makes tens of disc points, each the same short chain of
+//! arithmetic (a division, two polynomials, selects); written over
+//! [`Lane`], the chain runs on four points per instruction. Two four-lane
+//! types implement it:
+//! - [`F64x4`], a plain array with element-wise operators, for any CPU;
+//! - [`avx::F64x4Avx`] (x86-64), one AVX register, for CPUs that have AVX2
+//!   and FMA ([`crate::cpu_features`]).
+//!
+//! Every lane gets exactly the IEEE operations of the scalar code (Rust
+//! never contracts a multiply and an add into a fused one, and the AVX
+//! comparisons are the ordered ones Rust's `>` and `==` are), so four
+//! lanes give the bits of four scalar calls, on either type.
+
+use std::ops::{Add, Div, Mul, Sub};
+
+/// One `f64` or several side by side: arithmetic, constants, and lane-wise
+/// comparisons and selects (no branches, so that a lane type can compute
+/// every lane at once).
+pub trait Lane:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+{
+    /// One truth value per lane.
+    type Mask: Copy;
+    /// `value` in every lane. (A method of a value, not a constructor:
+    /// lanes of the AVX type may only exist where the CPU has AVX.)
+    fn constant(self, value: f64) -> Self;
+    /// `|x|` per lane.
+    fn abs(self) -> Self;
+    /// Per lane, `self > other` (false where either is NaN).
+    fn greater_than(self, other: Self) -> Self::Mask;
+    /// Per lane, `self == other` (false where either is NaN).
+    fn equal(self, other: Self) -> Self::Mask;
+    /// Per lane, both masks true.
+    fn both(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Per lane, `if mask { when_true } else { when_false }`.
+    fn select(mask: Self::Mask, when_true: Self, when_false: Self) -> Self;
+}
+
+impl Lane for f64 {
+    type Mask = bool;
+
+    #[inline(always)]
+    fn constant(self, value: f64) -> f64 {
+        value
+    }
+
+    #[inline(always)]
+    fn abs(self) -> f64 {
+        f64::abs(self)
+    }
+
+    #[inline(always)]
+    fn greater_than(self, other: f64) -> bool {
+        self > other
+    }
+
+    #[inline(always)]
+    fn equal(self, other: f64) -> bool {
+        self == other
+    }
+
+    #[inline(always)]
+    fn both(a: bool, b: bool) -> bool {
+        a && b
+    }
+
+    #[inline(always)]
+    fn select(mask: bool, when_true: f64, when_false: f64) -> f64 {
+        if mask { when_true } else { when_false }
+    }
+}
+
+/// Lanes per four-lane type.
+pub const LANES: usize = 4;
+
+/// Four `f64` lanes as a plain array, for any CPU.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct F64x4(pub [f64; LANES]);
+
+/// One all-ones (true) or all-zeros (false) word per lane of an [`F64x4`]:
+/// a select is then bitwise, with no branch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Mask4(pub [u64; LANES]);
+
+impl Mask4 {
+    #[inline(always)]
+    fn from_bools(a: [bool; LANES]) -> Mask4 {
+        let word = |bit: bool| 0u64.wrapping_sub(u64::from(bit));
+        Mask4([word(a[0]), word(a[1]), word(a[2]), word(a[3])])
+    }
+}
+
+impl From<f64> for F64x4 {
+    #[inline(always)]
+    fn from(value: f64) -> F64x4 {
+        F64x4([value; LANES])
+    }
+}
+
+macro_rules! lane_wise {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl $trait for F64x4 {
+            type Output = F64x4;
+            #[inline(always)]
+            fn $method(self, other: F64x4) -> F64x4 {
+                let (a, b) = (self.0, other.0);
+                F64x4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
+            }
+        }
+    };
+}
+
+lane_wise!(Add, add, +);
+lane_wise!(Sub, sub, -);
+lane_wise!(Mul, mul, *);
+lane_wise!(Div, div, /);
+
+impl Lane for F64x4 {
+    type Mask = Mask4;
+
+    #[inline(always)]
+    fn constant(self, value: f64) -> F64x4 {
+        F64x4::from(value)
+    }
+
+    #[inline(always)]
+    fn abs(self) -> F64x4 {
+        let a = self.0;
+        F64x4([a[0].abs(), a[1].abs(), a[2].abs(), a[3].abs()])
+    }
+
+    #[inline(always)]
+    fn greater_than(self, other: F64x4) -> Mask4 {
+        let (a, b) = (self.0, other.0);
+        Mask4::from_bools([a[0] > b[0], a[1] > b[1], a[2] > b[2], a[3] > b[3]])
+    }
+
+    #[inline(always)]
+    fn equal(self, other: F64x4) -> Mask4 {
+        let (a, b) = (self.0, other.0);
+        Mask4::from_bools([a[0] == b[0], a[1] == b[1], a[2] == b[2], a[3] == b[3]])
+    }
+
+    #[inline(always)]
+    fn both(a: Mask4, b: Mask4) -> Mask4 {
+        let (a, b) = (a.0, b.0);
+        Mask4([a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]])
+    }
+
+    #[inline(always)]
+    fn select(mask: Mask4, when_true: F64x4, when_false: F64x4) -> F64x4 {
+        let pick = |lane: usize| {
+            let m = mask.0[lane];
+            f64::from_bits((when_true.0[lane].to_bits() & m) | (when_false.0[lane].to_bits() & !m))
+        };
+        F64x4([pick(0), pick(1), pick(2), pick(3)])
+    }
+}
+
+/// Four lanes in one AVX register.
+#[cfg(target_arch = "x86_64")]
+pub mod avx {
+    use std::arch::x86_64::{
+        __m256d, _CMP_EQ_OQ, _CMP_GT_OQ, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_blendv_pd,
+        _mm256_cmp_pd, _mm256_div_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd,
+        _mm256_sub_pd,
+    };
+    use std::ops::{Add, Div, Mul, Sub};
+
+    use super::{LANES, Lane};
+
+    /// Four `f64` lanes in an AVX register. A value exists only where the
+    /// CPU has AVX2 and FMA: [`F64x4Avx::load`], the one way to make one
+    /// from numbers, is `unsafe` with that as its contract, so every
+    /// operation on a value may use the instructions. Use it inside
+    /// functions compiled with `#[target_feature(enable = "avx2,fma")]`,
+    /// where the operators inline to single instructions.
+    #[derive(Clone, Copy, Debug)]
+    pub struct F64x4Avx(__m256d);
+
+    /// A lane-wise comparison's result: all ones or all zeros per lane.
+    #[derive(Clone, Copy, Debug)]
+    pub struct MaskAvx(__m256d);
+
+    impl F64x4Avx {
+        /// The four lanes `values`.
+        ///
+        /// # Safety
+        /// The CPU must have AVX2 and FMA
+        /// ([`crate::cpu_features::has_avx2_and_fma`]).
+        #[inline(always)]
+        pub unsafe fn load(values: [f64; LANES]) -> F64x4Avx {
+            // SAFETY: the caller guarantees AVX; the read is of 4 f64s.
+            F64x4Avx(unsafe { _mm256_loadu_pd(values.as_ptr()) })
+        }
+
+        /// The four lanes as numbers.
+        #[inline(always)]
+        pub fn to_array(self) -> [f64; LANES] {
+            let mut values = [0.0; LANES];
+            // SAFETY: a value exists only on a CPU with AVX (see `load`);
+            // the write is of 4 f64s.
+            unsafe { _mm256_storeu_pd(values.as_mut_ptr(), self.0) };
+            values
+        }
+    }
+
+    // SAFETY (every `unsafe` block below): an `F64x4Avx` or `MaskAvx`
+    // exists only on a CPU with AVX2 and FMA (see `F64x4Avx::load`), and
+    // each intrinsic only computes on registers.
+    macro_rules! lane_wise {
+        ($trait:ident, $method:ident, $intrinsic:ident) => {
+            impl $trait for F64x4Avx {
+                type Output = F64x4Avx;
+                #[inline(always)]
+                fn $method(self, other: F64x4Avx) -> F64x4Avx {
+                    F64x4Avx(unsafe { $intrinsic(self.0, other.0) })
+                }
+            }
+        };
+    }
+
+    lane_wise!(Add, add, _mm256_add_pd);
+    lane_wise!(Sub, sub, _mm256_sub_pd);
+    lane_wise!(Mul, mul, _mm256_mul_pd);
+    lane_wise!(Div, div, _mm256_div_pd);
+
+    impl Lane for F64x4Avx {
+        type Mask = MaskAvx;
+
+        #[inline(always)]
+        fn constant(self, value: f64) -> F64x4Avx {
+            F64x4Avx(unsafe { _mm256_set1_pd(value) })
+        }
+
+        #[inline(always)]
+        fn abs(self) -> F64x4Avx {
+            F64x4Avx(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+
+        #[inline(always)]
+        fn greater_than(self, other: F64x4Avx) -> MaskAvx {
+            MaskAvx(unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, other.0) })
+        }
+
+        #[inline(always)]
+        fn equal(self, other: F64x4Avx) -> MaskAvx {
+            MaskAvx(unsafe { _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, other.0) })
+        }
+
+        #[inline(always)]
+        fn both(a: MaskAvx, b: MaskAvx) -> MaskAvx {
+            MaskAvx(unsafe { _mm256_and_pd(a.0, b.0) })
+        }
+
+        #[inline(always)]
+        fn select(mask: MaskAvx, when_true: F64x4Avx, when_false: F64x4Avx) -> F64x4Avx {
+            F64x4Avx(unsafe { _mm256_blendv_pd(when_false.0, when_true.0, mask.0) })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const A: [f64; LANES] = [1.0 / 3.0, -2.5e-300, 7.0e300, -0.0];
+    const B: [f64; LANES] = [3.0, 1.0e-10, 1.0e10, 5.0];
+
+    /// Every operation of a lane type, lane by lane, against `f64`'s.
+    fn check_against_scalar<T: Lane>(lanes: impl Fn([f64; LANES]) -> T, numbers: impl Fn(T) -> [f64; LANES]) {
+        let (a, b) = (lanes(A), lanes(B));
+        let results = [
+            numbers(a + b),
+            numbers(a - b),
+            numbers(a * b),
+            numbers(a / b),
+            numbers(a.abs()),
+            numbers(T::select(a.greater_than(b), a, b)),
+            numbers(T::select(a.equal(a.constant(0.0)), a, b)),
+            numbers(T::select(
+                T::both(a.greater_than(b), b.greater_than(a.constant(1.0))),
+                a,
+                b,
+            )),
+        ];
+        for lane in 0..LANES {
+            let (x, y) = (A[lane], B[lane]);
+            let expected = [
+                x + y,
+                x - y,
+                x * y,
+                x / y,
+                x.abs(),
+                f64::select(x.greater_than(y), x, y),
+                f64::select(x.equal(0.0), x, y),
+                f64::select(f64::both(x > y, y > 1.0), x, y),
+            ];
+            for (result, expected) in results.iter().zip(expected) {
+                assert_eq!(result[lane].to_bits(), expected.to_bits(), "lane {lane}");
+            }
+        }
+    }
+
+    #[test]
+    fn array_lanes_give_the_scalar_bits_in_every_lane() {
+        check_against_scalar(F64x4, |lanes| lanes.0);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_lanes_give_the_scalar_bits_in_every_lane() {
+        if !crate::cpu_features::has_avx2_and_fma() {
+            eprintln!("this CPU has no AVX2 and FMA: the AVX lanes are not used here");
+            return;
+        }
+        // SAFETY: the features were detected above.
+        check_against_scalar(
+            |values| unsafe { avx::F64x4Avx::load(values) },
+            avx::F64x4Avx::to_array,
+        );
+    }
+}
