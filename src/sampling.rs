@@ -18,8 +18,8 @@
 //! too, so the report's early exit, which looks only at the first 15 or 40
 //! rays, sees points spread over the whole disc rather than one corner of it.
 
-use crate::geometry::lanes::{F64x4, LANES, Lane};
-use crate::geometry::math::sin_cos_within_quarter_pi_lanes;
+use crate::geometry::lanes::{LANES, Lane};
+use crate::geometry::math::{sin_cos_within_quarter_pi, sin_cos_within_quarter_pi_lanes};
 use glam::DVec2;
 
 /// How pixel sample positions are chosen.
@@ -398,7 +398,8 @@ impl OwenScrambledSobol {
     /// [`concentric_disc`] of points `first .. first + DISC_POINT_BATCH`:
     /// the soft-shadow disc points, made four at a time in vector lanes
     /// (the scrambles, the disc map and the conversions all in AVX2
-    /// registers where the CPU has them). The same bits as one at a time.
+    /// registers) where the CPU has AVX2, one at a time otherwise. The same
+    /// bits either way.
     #[inline(always)]
     pub fn disc_point_batch(&self, first: u32) -> [DVec2; DISC_POINT_BATCH] {
         #[cfg(target_arch = "x86_64")]
@@ -407,7 +408,7 @@ impl OwenScrambledSobol {
             let (x, y) = unsafe { disc_point_batch_avx2(self, first) };
             return std::array::from_fn(|lane| DVec2::new(x[lane], y[lane]));
         }
-        concentric_disc_batch(self.point_batch(first))
+        std::array::from_fn(|lane| concentric_disc(self.point(first.wrapping_add(lane as u32))))
     }
 }
 
@@ -415,13 +416,26 @@ impl OwenScrambledSobol {
 /// Chiu's concentric mapping): strata of the square stay compact on the disc.
 #[inline(always)]
 pub fn concentric_disc(u: DVec2) -> DVec2 {
-    let (x, y) = concentric_disc_lanes(u.x, u.y);
-    DVec2::new(x, y)
+    let offset = u * 2.0 - DVec2::ONE;
+    if offset == DVec2::ZERO {
+        return DVec2::ZERO;
+    }
+    // The angle is pi/4 (y/x) in the left and right quarters, and pi/2 -
+    // pi/4 (x/y) in the others, whose cosine and sine are the sine and
+    // cosine of pi/4 (x/y): either way an angle within pi/4 of zero.
+    if offset.x.abs() > offset.y.abs() {
+        let (sine, cosine) = sin_cos_within_quarter_pi(std::f64::consts::FRAC_PI_4 * (offset.y / offset.x));
+        DVec2::new(cosine, sine) * offset.x
+    } else {
+        let (sine, cosine) = sin_cos_within_quarter_pi(std::f64::consts::FRAC_PI_4 * (offset.x / offset.y));
+        DVec2::new(sine, cosine) * offset.y
+    }
 }
 
-/// [`concentric_disc`] of one point or of several side by side
-/// ([`Lane`]). Each branch of the map is a select between values computed
-/// in every lane, and the chosen values are those the branches compute.
+/// [`concentric_disc`] of several points side by side ([`Lane`]): each
+/// branch of the map is a select between values computed in every lane,
+/// and the chosen values are those the branches compute, so each lane has
+/// the bits of the scalar map (`batched_disc_points_are_the_bits_of_single_ones`).
 #[inline(always)]
 fn concentric_disc_lanes<T: Lane>(u_x: T, u_y: T) -> (T, T) {
     let (one, two, zero) = (u_x.constant(1.0), u_x.constant(2.0), u_x.constant(0.0));
@@ -447,12 +461,18 @@ fn concentric_disc_lanes<T: Lane>(u_x: T, u_y: T) -> (T, T) {
 /// Points a soft shadow's disc pattern makes at a time.
 pub const DISC_POINT_BATCH: usize = LANES;
 
-/// [`concentric_disc`] of four points at once, in portable vector lanes
-/// ([`F64x4`]): the same bits as four calls.
-#[inline(always)]
-pub fn concentric_disc_batch(u: [DVec2; DISC_POINT_BATCH]) -> [DVec2; DISC_POINT_BATCH] {
-    let (x, y) = concentric_disc_lanes(F64x4(u.map(|p| p.x)), F64x4(u.map(|p| p.y)));
-    std::array::from_fn(|lane| DVec2::new(x.0[lane], y.0[lane]))
+/// [`concentric_disc_lanes`] in AVX registers, for the tests of the lanes
+/// on their own. Callers must have checked that the CPU has AVX2 and FMA.
+#[cfg(all(test, target_arch = "x86_64"))]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn concentric_disc_lanes_avx2(
+    u_x: [f64; DISC_POINT_BATCH],
+    u_y: [f64; DISC_POINT_BATCH],
+) -> ([f64; DISC_POINT_BATCH], [f64; DISC_POINT_BATCH]) {
+    use crate::geometry::lanes::avx::F64x4Avx;
+    // SAFETY: the caller checked the CPU.
+    let (x, y) = concentric_disc_lanes(unsafe { F64x4Avx::load(u_x) }, unsafe { F64x4Avx::load(u_y) });
+    (x.to_array(), y.to_array())
 }
 
 /// [`OwenScrambledSobol::disc_point_batch`] in AVX2 registers: the eight
@@ -754,24 +774,20 @@ mod tests {
         for chunk in square_points().chunks_exact(DISC_POINT_BATCH) {
             let u: [DVec2; DISC_POINT_BATCH] = chunk.try_into().expect("a chunk of the batch size");
             let single = u.map(concentric_disc);
-            // The portable lanes, and whichever form this CPU takes.
-            let (x, y) = concentric_disc_lanes(F64x4(u.map(|p| p.x)), F64x4(u.map(|p| p.y)));
-            let batched = concentric_disc_batch(u);
             for lane in 0..DISC_POINT_BATCH {
-                assert_eq!(x.0[lane].to_bits(), single[lane].x.to_bits(), "{:?}", u[lane]);
-                assert_eq!(y.0[lane].to_bits(), single[lane].y.to_bits(), "{:?}", u[lane]);
-                assert_eq!(
-                    batched[lane].x.to_bits(),
-                    single[lane].x.to_bits(),
-                    "{:?}",
-                    u[lane]
-                );
-                assert_eq!(
-                    batched[lane].y.to_bits(),
-                    single[lane].y.to_bits(),
-                    "{:?}",
-                    u[lane]
-                );
+                // The lane form on one number, against the branching map.
+                let (x, y) = concentric_disc_lanes(u[lane].x, u[lane].y);
+                assert_eq!(x.to_bits(), single[lane].x.to_bits(), "{:?}", u[lane]);
+                assert_eq!(y.to_bits(), single[lane].y.to_bits(), "{:?}", u[lane]);
+            }
+            #[cfg(target_arch = "x86_64")]
+            if crate::cpu_features::has_avx2_and_fma() {
+                // SAFETY: the features were detected just above.
+                let (x, y) = unsafe { concentric_disc_lanes_avx2(u.map(|p| p.x), u.map(|p| p.y)) };
+                for lane in 0..DISC_POINT_BATCH {
+                    assert_eq!(x[lane].to_bits(), single[lane].x.to_bits(), "{:?}", u[lane]);
+                    assert_eq!(y[lane].to_bits(), single[lane].y.to_bits(), "{:?}", u[lane]);
+                }
             }
         }
         assert_eq!(concentric_disc(DVec2::splat(0.5)), DVec2::ZERO);

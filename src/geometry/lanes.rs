@@ -3,16 +3,17 @@
 //!
 //! A soft shadow makes tens of disc points, each the same short chain of
 //! arithmetic (a division, two polynomials, selects); written over
-//! [`Lane`], the chain runs on four points per instruction. Two four-lane
-//! types implement it:
-//! - [`F64x4`], a plain array with element-wise operators, for any CPU;
-//! - [`avx::F64x4Avx`] (x86-64), one AVX register, for CPUs that have AVX2
-//!   and FMA ([`crate::cpu_features`]).
+//! [`Lane`], the chain runs on one point as `f64`, or on four points per
+//! instruction as [`avx::F64x4Avx`] (x86-64, one AVX register, for CPUs
+//! that have AVX2 and FMA: [`crate::cpu_features`]). Plain arrays with
+//! element-wise operators were tried as a portable four-lane type: the
+//! optimiser did not turn them into vector instructions, and they ran
+//! slower than one point at a time (docs/performance.md).
 //!
 //! Every lane gets exactly the IEEE operations of the scalar code (Rust
 //! never contracts a multiply and an add into a fused one, and the AVX
 //! comparisons are the ordered ones Rust's `>` and `==` are), so four
-//! lanes give the bits of four scalar calls, on either type.
+//! lanes give the bits of four scalar calls.
 
 use std::ops::{Add, Div, Mul, Sub};
 
@@ -73,92 +74,8 @@ impl Lane for f64 {
     }
 }
 
-/// Lanes per four-lane type.
+/// Lanes of [`avx::F64x4Avx`].
 pub const LANES: usize = 4;
-
-/// Four `f64` lanes as a plain array, for any CPU.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct F64x4(pub [f64; LANES]);
-
-/// One all-ones (true) or all-zeros (false) word per lane of an [`F64x4`]:
-/// a select is then bitwise, with no branch.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Mask4(pub [u64; LANES]);
-
-impl Mask4 {
-    #[inline(always)]
-    fn from_bools(a: [bool; LANES]) -> Mask4 {
-        let word = |bit: bool| 0u64.wrapping_sub(u64::from(bit));
-        Mask4([word(a[0]), word(a[1]), word(a[2]), word(a[3])])
-    }
-}
-
-impl From<f64> for F64x4 {
-    #[inline(always)]
-    fn from(value: f64) -> F64x4 {
-        F64x4([value; LANES])
-    }
-}
-
-macro_rules! lane_wise {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl $trait for F64x4 {
-            type Output = F64x4;
-            #[inline(always)]
-            fn $method(self, other: F64x4) -> F64x4 {
-                let (a, b) = (self.0, other.0);
-                F64x4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
-            }
-        }
-    };
-}
-
-lane_wise!(Add, add, +);
-lane_wise!(Sub, sub, -);
-lane_wise!(Mul, mul, *);
-lane_wise!(Div, div, /);
-
-impl Lane for F64x4 {
-    type Mask = Mask4;
-
-    #[inline(always)]
-    fn constant(self, value: f64) -> F64x4 {
-        F64x4::from(value)
-    }
-
-    #[inline(always)]
-    fn abs(self) -> F64x4 {
-        let a = self.0;
-        F64x4([a[0].abs(), a[1].abs(), a[2].abs(), a[3].abs()])
-    }
-
-    #[inline(always)]
-    fn greater_than(self, other: F64x4) -> Mask4 {
-        let (a, b) = (self.0, other.0);
-        Mask4::from_bools([a[0] > b[0], a[1] > b[1], a[2] > b[2], a[3] > b[3]])
-    }
-
-    #[inline(always)]
-    fn equal(self, other: F64x4) -> Mask4 {
-        let (a, b) = (self.0, other.0);
-        Mask4::from_bools([a[0] == b[0], a[1] == b[1], a[2] == b[2], a[3] == b[3]])
-    }
-
-    #[inline(always)]
-    fn both(a: Mask4, b: Mask4) -> Mask4 {
-        let (a, b) = (a.0, b.0);
-        Mask4([a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]])
-    }
-
-    #[inline(always)]
-    fn select(mask: Mask4, when_true: F64x4, when_false: F64x4) -> F64x4 {
-        let pick = |lane: usize| {
-            let m = mask.0[lane];
-            f64::from_bits((when_true.0[lane].to_bits() & m) | (when_false.0[lane].to_bits() & !m))
-        };
-        F64x4([pick(0), pick(1), pick(2), pick(3)])
-    }
-}
 
 /// Four lanes in one AVX register.
 #[cfg(target_arch = "x86_64")]
@@ -263,7 +180,7 @@ pub mod avx {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
 
@@ -305,12 +222,6 @@ mod tests {
         }
     }
 
-    #[test]
-    fn array_lanes_give_the_scalar_bits_in_every_lane() {
-        check_against_scalar(F64x4, |lanes| lanes.0);
-    }
-
-    #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx_lanes_give_the_scalar_bits_in_every_lane() {
         if !crate::cpu_features::has_avx2_and_fma() {

@@ -524,12 +524,17 @@ fn light_visibility(
             let pattern = DiscPoints::new(scramble);
             if lit_without_tests {
                 estimate_visibility(ray_count, settings.sampling.early_exit, |_| false)
-            } else {
+            } else if crate::cpu_features::has_avx2_and_fma() {
                 estimate_visibility(
                     ray_count,
                     settings.sampling.early_exit,
                     PatternShadowRays::new(&rays, &pattern, hint),
                 )
+            } else {
+                // Batches cost more than they save without vector lanes.
+                estimate_visibility(ray_count, settings.sampling.early_exit, |index| {
+                    rays.occluded_towards(pattern.point(index), hint)
+                })
             }
         }
     };
@@ -567,10 +572,11 @@ impl DiscShadowRays<'_> {
     }
 }
 
-/// The rays of [`DiscShadowRays`] to the points of one disc pattern. The
-/// estimate asks for the rays in order from 0, so the points are made
-/// [`DISC_POINT_BATCH`] at a time, in vector lanes; an estimate that stops
-/// early leaves at most the rest of one batch unused.
+/// The rays of [`DiscShadowRays`] to the points of one disc pattern, for
+/// CPUs with AVX2 (elsewhere the points are made one at a time, which is
+/// faster there). The estimate asks for the rays in order from 0, so the
+/// points are made [`DISC_POINT_BATCH`] at a time, in vector lanes; an
+/// estimate that stops early leaves at most the rest of one batch unused.
 struct PatternShadowRays<'a, 'b> {
     rays: &'a DiscShadowRays<'b>,
     pattern: &'a DiscPoints,
