@@ -478,9 +478,10 @@ unsafe fn concentric_disc_lanes_avx2(
 /// [`OwenScrambledSobol::disc_point_batch`] in AVX2 registers: the eight
 /// 32-bit Sobol values of four points (both dimensions) are scrambled in
 /// one register, turned into fractions, and mapped to the disc by
-/// [`concentric_disc_lanes`] in AVX lanes. Compiled for AVX2 and FMA
-/// (inlined into the CPU-specific pixel loop; one call from the baseline
-/// one). Callers must have checked that the CPU has both.
+/// [`concentric_disc_lanes`] in AVX lanes. Compiled for AVX2 and FMA; the
+/// optimiser keeps it a function of its own (one call per four points,
+/// from either build of the pixel loop). Callers must have checked that
+/// the CPU has both.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
