@@ -388,13 +388,6 @@ impl OwenScrambledSobol {
         )
     }
 
-    /// Points `first .. first + DISC_POINT_BATCH`: [`OwenScrambledSobol::point`]
-    /// lane by lane, the same bits.
-    #[inline(always)]
-    pub fn point_batch(&self, first: u32) -> [DVec2; DISC_POINT_BATCH] {
-        std::array::from_fn(|lane| self.point(first.wrapping_add(lane as u32)))
-    }
-
     /// [`concentric_disc`] of points `first .. first + DISC_POINT_BATCH`:
     /// the soft-shadow disc points, made four at a time in vector lanes
     /// (the scrambles, the disc map and the conversions all in AVX2
@@ -799,15 +792,13 @@ mod tests {
         for scramble in [0u32, 7, u32::MAX] {
             let sequence = OwenScrambledSobol::new(scramble);
             for first in [0u32, 4, 100, 1020, 1022, u32::MAX - 2] {
-                let batch = sequence.point_batch(first);
-                // Whichever form this CPU takes (AVX2 registers or the
-                // portable lanes).
+                // Whichever form this CPU takes (AVX2 registers, or one
+                // point at a time).
                 let disc = sequence.disc_point_batch(first);
-                for lane in 0..DISC_POINT_BATCH {
-                    let single = sequence.point(first.wrapping_add(lane as u32));
-                    assert_eq!(batch[lane], single);
-                    assert_eq!(disc[lane].x.to_bits(), concentric_disc(single).x.to_bits());
-                    assert_eq!(disc[lane].y.to_bits(), concentric_disc(single).y.to_bits());
+                for (lane, point) in disc.iter().enumerate() {
+                    let single = concentric_disc(sequence.point(first.wrapping_add(lane as u32)));
+                    assert_eq!(point.x.to_bits(), single.x.to_bits());
+                    assert_eq!(point.y.to_bits(), single.y.to_bits());
                 }
             }
         }
