@@ -28,27 +28,42 @@ impl BoundingSphere {
     }
 
     /// False only when the ray certainly misses the sphere within
-    /// `(0, t_max)`. The radius carries a relative margin, so rounding here
-    /// can only let more rays through, never fewer.
+    /// `(0, t_max)`. The radius carries a relative margin, and each test
+    /// below allows for its own rounding, so rounding here can only let
+    /// more rays through, never fewer.
+    ///
+    /// No division and no square root: this runs for every ray and every
+    /// bounded primitive of the linear scan, and only decides whether the
+    /// exact test runs, so a looser but cheaper bound gives the same hits.
     #[inline]
     pub fn may_hit(&self, ray: &Ray) -> bool {
         let f = ray.origin - self.center;
         let a = ray.direction.length_squared();
         let h = f.dot(ray.direction);
         let radius_squared = self.radius * self.radius;
-        let outside = f.length_squared() > radius_squared;
+        let distance_squared = f.length_squared();
+        let outside = distance_squared > radius_squared;
         if outside && h > 0.0 {
             return false;
         }
-        let closest_squared = (f - ray.direction * (h / a)).length_squared();
-        if closest_squared > radius_squared {
+        // a |f - d h/a|^2 = a |f|^2 - h^2: `a` times the squared distance
+        // from the centre to the ray's line. Its rounding error is a few
+        // ulps of a |f|^2 (h^2 <= a |f|^2 by Cauchy-Schwarz).
+        let scaled_distance = a * distance_squared;
+        if scaled_distance - h * h > a * radius_squared + BOUND_TEST_ROUNDING * scaled_distance {
             return false;
         }
-        // Entry distance (along a unit direction: (-h - sqrt(...)) / a).
-        let entry = (-h - (a * (radius_squared - closest_squared)).max(0.0).sqrt()) / a;
-        !(outside && entry > ray.t_max)
+        // From outside, the ray travels at least |f| - r before it can
+        // reach the sphere, which takes it past t_max when
+        // |f| > r + t_max |d|; |d| = sqrt(a) <= (1 + a) / 2.
+        let reach = self.radius + ray.t_max * (0.5 + 0.5 * a);
+        !(outside && distance_squared > reach * reach * (1.0 + BOUND_TEST_ROUNDING))
     }
 }
+
+/// Relative allowance for the rounding of [`BoundingSphere::may_hit`]'s
+/// comparisons: many times the few ulps each side can be off.
+const BOUND_TEST_ROUNDING: f64 = 64.0 * f64::EPSILON;
 
 impl BoundingSphere {
     /// False only when no segment from `start` to a point within
@@ -213,6 +228,73 @@ impl PaddedBox {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::shapes::Sphere;
+    use crate::geometry::shapes::test_support::signed_uniforms;
+
+    /// Rays at every scale, from outside and inside, aimed at, beside and
+    /// away from a sphere, some with short `t_max` and some not unit
+    /// length: whenever the exact sphere test hits (the bound's own sphere
+    /// without its margin, and a sphere barely inside it), the bound lets
+    /// the ray through. And the bound is not a pass-through: it rejects
+    /// most rays that miss by a wide margin.
+    #[test]
+    fn bounding_sphere_never_rejects_a_ray_that_reaches_its_sphere() {
+        let mut uniform = signed_uniforms(0x5851_f42d_4c95_7f2d);
+        let (mut hits, mut wide_misses, mut wide_misses_rejected) = (0, 0, 0);
+        for scale in [1e-9, 1e-3, 1.0, 1e4, 1e9] {
+            for shift in [DVec3::ZERO, DVec3::new(3e5, -2e5, 1e5) * scale] {
+                let center = shift + DVec3::new(uniform(), uniform(), uniform()) * scale;
+                let radius = (1.5 + uniform()) * scale;
+                let bound = BoundingSphere::with_margin(center, radius);
+                let inner = Sphere { center, radius };
+                for _ in 0..4_000 {
+                    let origin = center + DVec3::new(uniform(), uniform(), uniform()) * 8.0 * scale;
+                    // Half towards a point near the sphere's rim, so that
+                    // many rays graze it; half well beside it.
+                    // Some straight at the centre, where the distance the
+                    // ray travels first is the least.
+                    let reach = match uniform() {
+                        u if u > 0.6 => 0.001 * u,
+                        u if u > 0.0 => 1.0 + 0.01 * uniform(),
+                        _ => 3.0 + uniform(),
+                    };
+                    let aim = center
+                        + DVec3::new(uniform(), uniform(), uniform()).normalize_or(DVec3::X) * radius * reach;
+                    let length = if uniform() > 0.0 {
+                        1.0
+                    } else {
+                        0.5 + uniform().abs() * 3.0
+                    };
+                    let direction = (aim - origin).normalize_or(DVec3::Y) * length;
+                    let mut ray = Ray::new(origin, direction);
+                    ray.direction = direction;
+                    let choice = uniform();
+                    if choice > 0.3 {
+                        ray.t_max = (origin - center).length() / length * (0.5 + uniform().abs());
+                    } else if choice > -0.3
+                        && let Some(t) = inner.nearest_hit_distance(&ray)
+                    {
+                        // Just past the hit: the ray barely reaches it.
+                        ray.t_max = t * (1.0 + 1e-12);
+                    }
+                    if inner.nearest_hit_distance(&ray).is_some() {
+                        hits += 1;
+                        assert!(bound.may_hit(&ray), "scale {scale}: {ray:?} hits {inner:?}");
+                    }
+                    let line_distance = (origin - center).cross(direction).length() / direction.length();
+                    // (The bound's margin grows with the distance from the
+                    // origin of coordinates, so a wide miss is wide of it.)
+                    if line_distance > 1.5 * bound.radius {
+                        wide_misses += 1;
+                        wide_misses_rejected += u32::from(!bound.may_hit(&ray));
+                    }
+                }
+            }
+        }
+        assert!(hits > 10_000, "{hits} hits");
+        assert_eq!(wide_misses_rejected, wide_misses, "every wide miss rejected");
+        assert!(wide_misses > 1_000, "{wide_misses} wide misses");
+    }
 
     #[test]
     fn padded_box_contains_its_f64_box_at_every_scale() {
