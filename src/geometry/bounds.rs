@@ -50,19 +50,23 @@ impl BoundingSphere {
         // from the centre to the ray's line. Its rounding error is a few
         // ulps of a |f|^2 (h^2 <= a |f|^2 by Cauchy-Schwarz).
         let scaled_distance = a * distance_squared;
-        if scaled_distance - h * h > a * radius_squared + BOUND_TEST_ROUNDING * scaled_distance {
+        if scaled_distance - h * h
+            > a * radius_squared + BOUND_TEST_ROUNDING * scaled_distance + f64::MIN_POSITIVE
+        {
             return false;
         }
         // From outside, the ray travels at least |f| - r before it can
         // reach the sphere, which takes it past t_max when
         // |f| > r + t_max |d|; |d| = sqrt(a) <= (1 + a) / 2.
         let reach = self.radius + ray.t_max * (0.5 + 0.5 * a);
-        !(outside && distance_squared > reach * reach * (1.0 + BOUND_TEST_ROUNDING))
+        !(outside && distance_squared > reach * reach * (1.0 + BOUND_TEST_ROUNDING) + f64::MIN_POSITIVE)
     }
 }
 
 /// Relative allowance for the rounding of [`BoundingSphere::may_hit`]'s
-/// comparisons: many times the few ulps each side can be off.
+/// comparisons: many times the few ulps each side can be off. (Each also
+/// allows `f64::MIN_POSITIVE` absolutely, far above the absolute error of
+/// subnormal products, where relative bounds do not hold.)
 const BOUND_TEST_ROUNDING: f64 = 64.0 * f64::EPSILON;
 
 impl BoundingSphere {

@@ -29,9 +29,11 @@ impl Sphere {
     #[inline(always)]
     pub fn origin_terms(&self, origin: DVec3) -> SphereOriginTerms {
         let f = origin - self.center;
+        let f_squared = f.length_squared();
         SphereOriginTerms {
             f,
-            c: f.length_squared() - self.radius * self.radius,
+            f_squared,
+            c: f_squared - self.radius * self.radius,
         }
     }
 
@@ -40,7 +42,7 @@ impl Sphere {
     /// operations, so the same bits.
     #[inline(always)]
     pub fn nearest_hit_distance_with(&self, terms: SphereOriginTerms, ray: &Ray) -> Option<f64> {
-        let SphereOriginTerms { f, c } = terms;
+        let SphereOriginTerms { f, f_squared, c } = terms;
         let d = ray.direction;
         let a = d.length_squared();
         let h = f.dot(d);
@@ -48,6 +50,18 @@ impl Sphere {
         // negative: the roots below would reject them too, at the cost of
         // three divisions and a square root. Most rays miss most spheres.
         if c > 0.0 && h > 0.0 {
+            return None;
+        }
+        // A ray whose line passes clearly wide of the sphere, found without
+        // the division below: `a |f|^2 - h^2` is `a` times the squared
+        // distance from the centre to the line. It is off by at most ~16
+        // ulps of `a |f|^2`, and the discriminant below by ~40; past this
+        // allowance the discriminant is certainly negative, so the answer
+        // (None) is the one the full test gives, bit for bit.
+        let scaled_distance = a * f_squared;
+        if scaled_distance - h * h
+            > a * (self.radius * self.radius) + WIDE_MISS_ALLOWANCE * scaled_distance + f64::MIN_POSITIVE
+        {
             return None;
         }
         let closest_offset_squared = (f - d * (h / a)).length_squared();
@@ -78,8 +92,16 @@ impl Sphere {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SphereOriginTerms {
     f: DVec3,
+    /// `f.f`.
+    f_squared: f64,
     c: f64,
 }
+
+/// The relative rounding allowance of the sphere test's wide-miss check:
+/// 128 ulps of `a |f|^2`, several times the error of the check plus that
+/// of the discriminant it stands in for (`f64::MIN_POSITIVE` absolutely,
+/// for subnormal products).
+const WIDE_MISS_ALLOWANCE: f64 = 128.0 * f64::EPSILON;
 
 impl Sphere {
     /// The report's mapping: `u` is the angle around +y from +x (a fraction
@@ -100,6 +122,77 @@ mod tests {
     use super::*;
     use crate::geometry::shapes::Shape;
     use crate::geometry::shapes::test_support::*;
+
+    /// The sphere test without its wide-miss check: what the check must
+    /// never change.
+    fn hit_without_wide_miss_check(sphere: &Sphere, ray: &Ray) -> Option<f64> {
+        let f = ray.origin - sphere.center;
+        let c = f.length_squared() - sphere.radius * sphere.radius;
+        let d = ray.direction;
+        let a = d.length_squared();
+        let h = f.dot(d);
+        if c > 0.0 && h > 0.0 {
+            return None;
+        }
+        let closest_offset_squared = (f - d * (h / a)).length_squared();
+        let discriminant = a * (sphere.radius * sphere.radius - closest_offset_squared);
+        if discriminant < 0.0 {
+            return None;
+        }
+        nearest_root_in_range(quadratic_roots(a, h, c, discriminant), ray.t_max)
+    }
+
+    /// Rays whose lines pass the rim at every relative distance from 1 down
+    /// to 1e-17 (inside and outside), from near and far, at scales from
+    /// 1e-150 to 1e150, some not unit length: the test with its wide-miss
+    /// check gives the bits of the test without it.
+    #[test]
+    fn wide_miss_check_never_changes_a_sphere_hit() {
+        let mut uniform = signed_uniforms(0x1405_7b7e_f767_814f);
+        let (mut hits, mut misses) = (0, 0);
+        for scale in [1e-150, 1e-9, 1.0, 1e7, 1e150] {
+            for shift in [0.0, 1e5] {
+                let center = DVec3::new(uniform(), uniform() + shift, uniform()) * scale;
+                let sphere = Sphere {
+                    center,
+                    radius: (1.5 + uniform()) * scale,
+                };
+                for _ in 0..3_000 {
+                    // The line's closest approach to the centre is at
+                    // `closest`, a relative `across` outside (or inside)
+                    // the rim; the origin before it (or, for some, past it).
+                    let direction = DVec3::new(uniform(), uniform(), uniform()).normalize_or(DVec3::Z);
+                    let across = 10f64.powf(-17.0 * uniform().abs()) * uniform().signum();
+                    let closest =
+                        center + direction.any_orthonormal_vector() * (sphere.radius * (1.0 + across));
+                    let distance = 10f64.powf(4.0 * uniform().abs()) * 2.0 * sphere.radius;
+                    let origin = closest - direction * (distance * (0.2 + uniform()));
+                    let length = if uniform() > 0.0 {
+                        1.0
+                    } else {
+                        0.25 + 4.0 * uniform().abs()
+                    };
+                    let ray = Ray {
+                        direction: direction * length,
+                        ..Ray::new(origin, DVec3::X)
+                    };
+                    let expected = hit_without_wide_miss_check(&sphere, &ray);
+                    let got = sphere.nearest_hit_distance(&ray);
+                    assert_eq!(
+                        got.map(f64::to_bits),
+                        expected.map(f64::to_bits),
+                        "{sphere:?} {ray:?}"
+                    );
+                    if expected.is_some() {
+                        hits += 1;
+                    } else {
+                        misses += 1;
+                    }
+                }
+            }
+        }
+        assert!(hits > 5_000 && misses > 5_000, "{hits} hits, {misses} misses");
+    }
 
     fn unit_sphere() -> Shape {
         Shape::Sphere(Sphere {
