@@ -236,11 +236,11 @@ mod tests {
     use crate::geometry::shapes::test_support::signed_uniforms;
 
     /// Rays at every scale, from outside and inside, aimed at, beside and
-    /// away from a sphere, some with short `t_max` and some not unit
-    /// length: whenever the exact sphere test hits (the bound's own sphere
-    /// without its margin, and a sphere barely inside it), the bound lets
-    /// the ray through. And the bound is not a pass-through: it rejects
-    /// most rays that miss by a wide margin.
+    /// past a sphere, some with a `t_max` short of it or just past their
+    /// hit and some not of unit length: whenever the exact test of the
+    /// sphere the bound was made for hits, the bound lets the ray through.
+    /// And the bound is not a pass-through: it rejects every ray whose line
+    /// passes wide of it.
     #[test]
     fn bounding_sphere_never_rejects_a_ray_that_reaches_its_sphere() {
         let mut uniform = signed_uniforms(0x5851_f42d_4c95_7f2d);
@@ -253,10 +253,9 @@ mod tests {
                 let inner = Sphere { center, radius };
                 for _ in 0..4_000 {
                     let origin = center + DVec3::new(uniform(), uniform(), uniform()) * 8.0 * scale;
-                    // Half towards a point near the sphere's rim, so that
-                    // many rays graze it; half well beside it.
-                    // Some straight at the centre, where the distance the
-                    // ray travels first is the least.
+                    // Aimed at a point near the centre (where the ray
+                    // travels least before reaching the sphere), near the
+                    // rim (so that many rays graze it) or well beside it.
                     let reach = match uniform() {
                         u if u > 0.6 => 0.001 * u,
                         u if u > 0.0 => 1.0 + 0.01 * uniform(),
@@ -270,8 +269,10 @@ mod tests {
                         0.5 + uniform().abs() * 3.0
                     };
                     let direction = (aim - origin).normalize_or(DVec3::Y) * length;
-                    let mut ray = Ray::new(origin, direction);
-                    ray.direction = direction;
+                    let mut ray = Ray {
+                        direction,
+                        ..Ray::new(origin, DVec3::X)
+                    };
                     let choice = uniform();
                     if choice > 0.3 {
                         ray.t_max = (origin - center).length() / length * (0.5 + uniform().abs());
