@@ -64,7 +64,15 @@ impl Sphere {
         {
             return None;
         }
-        let closest_offset_squared = (f - d * (h / a)).length_squared();
+        self.precise_hit_distance(f, c, a, h, ray)
+    }
+
+    /// The test's precise part, from the origin's terms `f` and `c`, `a =
+    /// d.d` and `h = f.d` on: the closest approach, the discriminant and
+    /// the roots.
+    #[inline(always)]
+    fn precise_hit_distance(&self, f: DVec3, c: f64, a: f64, h: f64, ray: &Ray) -> Option<f64> {
+        let closest_offset_squared = (f - ray.direction * (h / a)).length_squared();
         let discriminant = a * (self.radius * self.radius - closest_offset_squared);
         if discriminant < 0.0 {
             return None;
@@ -134,12 +142,7 @@ mod tests {
         if c > 0.0 && h > 0.0 {
             return None;
         }
-        let closest_offset_squared = (f - d * (h / a)).length_squared();
-        let discriminant = a * (sphere.radius * sphere.radius - closest_offset_squared);
-        if discriminant < 0.0 {
-            return None;
-        }
-        nearest_root_in_range(quadratic_roots(a, h, c, discriminant), ray.t_max)
+        sphere.precise_hit_distance(f, c, a, h, ray)
     }
 
     /// Rays whose lines pass the rim at every relative distance from 1 down
