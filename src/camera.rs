@@ -51,14 +51,19 @@ impl Camera {
     /// rays `spacing` pixels to the right and below, for texture filtering.
     #[inline(always)]
     pub fn primary_ray_with_differential(&self, x: f64, y: f64, spacing: f64) -> (Ray, RayDifferential) {
-        let ray = self.primary_ray(x, y);
-        let differential = RayDifferential {
+        (self.primary_ray(x, y), self.differential_at(x, y, spacing))
+    }
+
+    /// The differential of the ray through film position (`x`, `y`): the
+    /// rays `spacing` pixels to the right and below.
+    #[inline(always)]
+    pub fn differential_at(&self, x: f64, y: f64, spacing: f64) -> RayDifferential {
+        RayDifferential {
             x_origin: self.eye,
             x_direction: self.primary_ray(x + spacing, y).direction,
             y_origin: self.eye,
             y_direction: self.primary_ray(x, y + spacing).direction,
-        };
-        (ray, differential)
+        }
     }
 }
 

@@ -48,7 +48,7 @@ impl SamplerKind {
 /// (the pixel's and the sample's), so that each of the many dimensions a
 /// sample draws (pixel position, every soft shadow) costs one mixer, not
 /// four. The values are those of the full chain.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SampleKey {
     seed: u64,
     x: u32,

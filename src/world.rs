@@ -10,7 +10,8 @@
 use std::fmt;
 
 use crate::accel::{
-    Accelerator, AcceleratorChoice, AcceleratorSummary, Primitive, ShadowBundle, SharedGeometry, SurfaceHit,
+    Accelerator, AcceleratorChoice, AcceleratorSummary, PACKET_RAYS, Primitive, ShadowBundle, SharedGeometry,
+    SurfaceHit,
 };
 use crate::color::Color;
 use crate::geometry::ray::Ray;
@@ -75,8 +76,36 @@ impl World {
     /// The nearest hit along `ray` within `(0, ray.t_max)`.
     #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
-        let (t, part, index) = self.accelerator.intersect(&self.primitives, &self.shared, ray)?;
-        Some(self.primitives[index as usize].hit(index as usize, ray, t, part, &self.shared))
+        let nearest = self.accelerator.intersect(&self.primitives, &self.shared, ray)?;
+        Some(self.hit_at(ray, nearest))
+    }
+
+    /// The hit `(t, part, primitive)` an accelerator found along `ray`.
+    #[inline(always)]
+    pub fn hit_at(&self, ray: &Ray, (t, part, index): (f64, u32, u32)) -> SurfaceHit {
+        self.primitives[index as usize].hit(index as usize, ray, t, part, &self.shared)
+    }
+
+    /// Whether [`World::nearest_from_one_origin`] is worth asking: the
+    /// accelerator tests rays side by side, and pays for it (the linear
+    /// scan of world-space spheres and planes; the trees answer `None`).
+    #[inline(always)]
+    pub fn intersects_side_by_side(&self) -> bool {
+        matches!(&self.accelerator, Accelerator::Linear(scan) if scan.intersects_side_by_side())
+    }
+
+    /// The nearest `(t, part, primitive)` along each of [`PACKET_RAYS`]
+    /// rays that leave one origin (a pinhole camera's rays), as
+    /// [`World::intersect`] finds it, when the accelerator tests such rays
+    /// side by side; `None` when it does not (then intersect each ray).
+    /// [`World::hit_at`] makes the full hit.
+    #[inline(always)]
+    pub fn nearest_from_one_origin(
+        &self,
+        rays: &[Ray; PACKET_RAYS],
+    ) -> Option<[Option<(f64, u32, u32)>; PACKET_RAYS]> {
+        self.accelerator
+            .intersect_from_one_origin(&self.primitives, &self.shared, rays)
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.

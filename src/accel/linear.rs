@@ -9,6 +9,10 @@
 //! Transformed primitives in that last list are first tested against a
 //! bounding sphere, so most rays skip the transform.
 //!
+//! Camera rays, which all leave the eye, can be tested four at a time
+//! ([`LinearScan::intersect_from_one_origin`]): each sphere's and plane's
+//! origin terms once for the four, the rest in AVX2 lanes.
+//!
 //! The lists change the order of the tests, never the answer: of equal
 //! nearest hits the primitive first in the world's order wins, as if every
 //! primitive were tested in order (the same rule the BVH follows).
@@ -18,6 +22,7 @@ use glam::DVec3;
 use super::SharedGeometry;
 use super::primitive::{Primitive, PrimitiveShape, SURFACE_PART};
 use crate::geometry::bounds::{BoundingSphere, SegmentsAgainstPlane, segments_towards_ball_against_plane};
+use crate::geometry::lanes::LANES;
 use crate::geometry::ray::Ray;
 use crate::geometry::shapes::{
     Shape, Sphere, SphereOriginTerms, plane_hit_parameter, plane_hit_parameter_with, plane_origin_term,
@@ -124,6 +129,10 @@ impl ShadowBundle {
 
 /// The nearest hit so far, `(t, part, primitive)`.
 type Nearest = Option<(f64, u32, u32)>;
+
+/// How many rays [`LinearScan::intersect_from_one_origin`] tests side by
+/// side.
+pub const PACKET_RAYS: usize = LANES;
 
 /// Keeps `(t, part, index)` when it is nearer than `nearest`, or as near
 /// and first in the world's order.
@@ -247,12 +256,214 @@ impl LinearScan {
                 limited.t_max = t.next_up();
             }
         }
+        self.keep_nearest_of_others(primitives, shared, ray, &mut nearest);
+        nearest
+    }
+
+    /// The last part of [`LinearScan::intersect`]: `nearest` (the nearest
+    /// sphere or plane hit along `ray`) replaced by a hit on a primitive of
+    /// the `others` list that is nearer, or as near and first in the
+    /// world's order.
+    #[inline(always)]
+    fn keep_nearest_of_others(
+        &self,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        ray: &Ray,
+        nearest: &mut Nearest,
+    ) {
+        if self.others.is_empty() {
+            return;
+        }
+        let mut limited = limited_to(ray, *nearest);
+        for other in &self.others {
+            if let Some((t, part)) = Self::other_hit(other, primitives, shared, &limited) {
+                keep_nearer(nearest, t, part, other.index);
+                limited.t_max = t.next_up();
+            }
+        }
+    }
+
+    /// Whether [`LinearScan::intersect_from_one_origin`] pays: the scan
+    /// holds only spheres and planes placed in world space. (It answers
+    /// right for any scan, but measured on the capped hyperboloid, the
+    /// general test of the `others` list ran slower taken one lane at a
+    /// time there than inlined in the tracer: docs/performance.md.)
+    #[inline(always)]
+    pub fn intersects_side_by_side(&self) -> bool {
+        self.others.is_empty()
+    }
+
+    /// [`LinearScan::intersect`] of [`PACKET_RAYS`] rays that leave one
+    /// origin (a pinhole camera's rays): the same answers, bit for bit.
+    /// Where the CPU has AVX2, the four rays go through the sphere and
+    /// plane lists side by side in vector lanes (the origin's part of each
+    /// test done once for all four); elsewhere one after another.
+    #[inline(always)]
+    pub fn intersect_from_one_origin(
+        &self,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        rays: &[Ray; PACKET_RAYS],
+    ) -> [Nearest; PACKET_RAYS] {
+        debug_assert!(rays.iter().all(|ray| ray.origin == rays[0].origin));
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu_features::has_avx2_and_fma() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { self.intersect_from_one_origin_avx2(primitives, shared, rays) };
+        }
+        std::array::from_fn(|lane| self.intersect(primitives, shared, &rays[lane]))
+    }
+
+    /// [`LinearScan::intersect_from_one_origin`] in AVX2 registers, a
+    /// function of its own (not inlined into the pixel loop, whose code
+    /// the optimiser arranges worse with more in it: docs/performance.md).
+    ///
+    /// Each sphere's and plane's origin terms are computed once, as the
+    /// scalar test computes them. The lanes then compute what depends on
+    /// the directions with the scalar test's operations, in its order:
+    /// for spheres `a = d.d`, `h = f.d` and the two checks that answer
+    /// "miss" without a division (a lane they clear goes on to the
+    /// precise test, run per lane on the same numbers); for planes the
+    /// denominator `n.d` and the parameter. Each lane then keeps its
+    /// nearest hit by the scalar scan's rules (strictly nearer within a
+    /// list, ties across lists to the first primitive), so every lane
+    /// ends with the scalar scan's answer for its ray.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline(never)]
+    unsafe fn intersect_from_one_origin_avx2(
+        &self,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        rays: &[Ray; PACKET_RAYS],
+    ) -> [Nearest; PACKET_RAYS] {
+        use crate::geometry::lanes::Lane;
+        use crate::geometry::lanes::avx::F64x4Avx;
+        const EVERY_LANE: u32 = (1 << PACKET_RAYS) - 1;
+        let origin = rays[0].origin;
+        // SAFETY: the function runs only where the CPU has AVX2 and FMA.
+        let (dx, dy, dz) = unsafe {
+            (
+                F64x4Avx::load(std::array::from_fn(|lane| rays[lane].direction.x)),
+                F64x4Avx::load(std::array::from_fn(|lane| rays[lane].direction.y)),
+                F64x4Avx::load(std::array::from_fn(|lane| rays[lane].direction.z)),
+            )
+        };
+        let zero = dx.constant(0.0);
+        // `d.length_squared()` and `v.dot(d)` as glam computes them.
+        let dot_with_directions =
+            |v: DVec3| dx.constant(v.x) * dx + dy.constant(v.y) * dy + dz.constant(v.z) * dz;
+        let a = dx * dx + dy * dy + dz * dz;
+        let a_per_lane = a.to_array();
+        let mut nearest: [Nearest; PACKET_RAYS] = [None; PACKET_RAYS];
+        let mut limited = *rays;
+        for scanned in &self.spheres {
+            let sphere = &scanned.sphere;
+            let terms = sphere.origin_terms(origin);
+            let h = dot_with_directions(terms.f);
+            // The scalar test's two early "miss" answers: from outside
+            // and moving away, and the wide-miss check.
+            let mut missed = sphere.line_passes_wide(terms.f_squared, a, h).bits();
+            if terms.c > 0.0 {
+                missed |= h.greater_than(zero).bits();
+            }
+            if missed == EVERY_LANE {
+                continue;
+            }
+            let h_per_lane = h.to_array();
+            for lane in 0..PACKET_RAYS {
+                if missed & (1 << lane) != 0 {
+                    continue;
+                }
+                let hit = sphere.precise_hit_distance(
+                    terms.f,
+                    terms.c,
+                    a_per_lane[lane],
+                    h_per_lane[lane],
+                    &limited[lane],
+                );
+                if let Some(t) = hit {
+                    limited[lane].t_max = t;
+                    nearest[lane] = Some((t, SURFACE_PART, scanned.index));
+                }
+            }
+        }
+        if !self.planes.is_empty() {
+            // The planes in the lanes too: each lane's nearest hit (t and
+            // primitive as numbers, infinite for none) and limit, kept by
+            // `keep_nearer`'s and `limited_to`'s rules as selects.
+            let mut best_t = [f64::INFINITY; PACKET_RAYS];
+            let mut best_index = [f64::INFINITY; PACKET_RAYS];
+            let mut t_max = [0.0; PACKET_RAYS];
+            for lane in 0..PACKET_RAYS {
+                if let Some((t, _, index)) = nearest[lane] {
+                    (best_t[lane], best_index[lane]) = (t, f64::from(index));
+                }
+                t_max[lane] = limited_to(&rays[lane], nearest[lane]).t_max;
+            }
+            // SAFETY: the function runs only where the CPU has AVX2 and FMA.
+            let (mut best_t, mut best_index, mut t_max) = unsafe {
+                (
+                    F64x4Avx::load(best_t),
+                    F64x4Avx::load(best_index),
+                    F64x4Avx::load(t_max),
+                )
+            };
+            for plane in &self.planes {
+                let denominator = dot_with_directions(plane.normal);
+                let t = dx.constant(plane_origin_term(origin, plane.point, plane.normal)) / denominator;
+                // `plane_hit_parameter_with`'s rule, a parameter within
+                // (0, t_max). (Its "no hit parallel to the plane" needs no
+                // lane test: there the quotient is infinite or NaN, which
+                // the range rejects.)
+                let accepted = F64x4Avx::both(t.greater_than(zero), t_max.greater_than(t));
+                let index = dx.constant(f64::from(plane.index));
+                let tied_and_first = F64x4Avx::both(t.equal(best_t), best_index.greater_than(index));
+                let nearer = F64x4Avx::both(accepted, best_t.greater_than(t).or(tied_and_first));
+                best_t = F64x4Avx::select(nearer, t, best_t);
+                best_index = F64x4Avx::select(nearer, index, best_index);
+                t_max = F64x4Avx::select(accepted, t.next_up_of_positive_finite(), t_max);
+            }
+            let (best_t, best_index) = (best_t.to_array(), best_index.to_array());
+            for lane in 0..PACKET_RAYS {
+                // Every hit is nearer than an (at most infinite) limit.
+                if best_t[lane] != f64::INFINITY {
+                    nearest[lane] = Some((best_t[lane], SURFACE_PART, best_index[lane] as u32));
+                }
+            }
+        }
         if !self.others.is_empty() {
-            let mut limited = limited_to(ray, nearest);
+            let mut limited: [Ray; PACKET_RAYS] =
+                std::array::from_fn(|lane| limited_to(&rays[lane], nearest[lane]));
             for other in &self.others {
-                if let Some((t, part)) = Self::other_hit(other, primitives, shared, &limited) {
-                    keep_nearer(&mut nearest, t, part, other.index);
-                    limited.t_max = t.next_up();
+                // Lanes whose ray the bound's first two tests reject (the
+                // same operations as `BoundingSphere::may_hit`'s, which
+                // then rejects them too) skip the primitive.
+                let rejected = other.bound.map_or(0, |bound| {
+                    let f = origin - bound.center;
+                    let h = dot_with_directions(f);
+                    let distance_squared = f.length_squared();
+                    let mut rejected = bound.line_passes_wide(distance_squared, a, h).bits();
+                    if distance_squared > bound.radius * bound.radius {
+                        rejected |= h.greater_than(zero).bits();
+                    }
+                    rejected
+                });
+                if rejected == EVERY_LANE {
+                    continue;
+                }
+                for lane in 0..PACKET_RAYS {
+                    if rejected & (1 << lane) != 0 {
+                        continue;
+                    }
+                    if let Some((t, part)) = Self::other_hit(other, primitives, shared, &limited[lane]) {
+                        keep_nearer(&mut nearest[lane], t, part, other.index);
+                        limited[lane].t_max = t.next_up();
+                    }
                 }
             }
         }
@@ -483,6 +694,69 @@ mod tests {
     /// `scale` and `shift`) answered as the full scan answers it; per
     /// bundle, whether it was blocked at once, its candidates and its
     /// blocked rays.
+    /// Four rays from one point, as the camera casts them, get from the
+    /// side-by-side test exactly the answers of four lone scans: on the
+    /// world of ties (with transformed primitives in the general list) and
+    /// on one of world-space spheres and planes only, from the tiny to the
+    /// huge, with rays aimed at the spheres' rims (grazing and tangent)
+    /// and limited ones among them.
+    #[test]
+    fn rays_from_one_origin_side_by_side_get_the_lone_scans_answers() {
+        let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x9e37_79b9_7f4a_7c15u64);
+        let mut compared = 0;
+        for (scale, shift) in [
+            (1.0, DVec3::ZERO),
+            (1e-6, DVec3::new(3e-6, -1e-6, 2e-6)),
+            (1e6, DVec3::new(-2e6, 5e5, 1e6)),
+            (1e-3, DVec3::new(1e3, 1e3, -1e3)),
+        ] {
+            let (mut primitives, shared) = tied_world_placed(scale, shift);
+            let tied = LinearScan::build(&primitives, &shared);
+            assert!(!tied.intersects_side_by_side());
+            primitives.retain(|primitive| primitive.transform.is_none());
+            let world_space_only = LinearScan::build(&primitives, &shared);
+            assert!(world_space_only.intersects_side_by_side());
+            let (all_primitives, _) = tied_world_placed(scale, shift);
+            for (scan, primitives) in [(&tied, &all_primitives), (&world_space_only, &primitives)] {
+                for _ in 0..500 {
+                    let origin = DVec3::new(uniform() * 3.0, uniform() * 3.0 + 1.5, uniform() * 3.0 + 4.0)
+                        * scale
+                        + shift;
+                    let rim = |uniform: &mut dyn FnMut() -> f64| {
+                        // A point on the unit sphere's rim as seen from
+                        // `origin`, or just inside or outside it.
+                        let center = DVec3::new(0.0, 1.0, 0.0) * scale + shift;
+                        let to_center = center - origin;
+                        let across = to_center
+                            .cross(DVec3::new(uniform(), uniform(), uniform()))
+                            .normalize_or(DVec3::X);
+                        let offset = scale * (1.0 + uniform() * 1e-9 * f64::from(u8::from(uniform() > 0.0)));
+                        (to_center + across * offset).normalize_or(DVec3::Y)
+                    };
+                    let rays: [Ray; PACKET_RAYS] = std::array::from_fn(|lane| {
+                        let direction = if lane % 2 == 0 {
+                            DVec3::new(uniform(), uniform() - 0.5, uniform() - 0.5).normalize_or(DVec3::Y)
+                        } else {
+                            rim(&mut uniform)
+                        };
+                        let mut ray = Ray::new(origin, direction);
+                        if uniform() > 0.6 {
+                            ray.t_max = (4.0 + uniform()) * scale;
+                        }
+                        ray
+                    });
+                    let side_by_side = scan.intersect_from_one_origin(primitives, &shared, &rays);
+                    for lane in 0..PACKET_RAYS {
+                        let alone = scan.intersect(primitives, &shared, &rays[lane]);
+                        assert_eq!(side_by_side[lane], alone, "scale {scale}, {:?}", rays[lane]);
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(compared, 4 * 2 * 500 * PACKET_RAYS);
+    }
+
     fn bundle_answers_at(scale: f64, shift: DVec3) -> Vec<(bool, usize, u32)> {
         let (primitives, shared) = tied_world_placed(scale, shift);
         let scan = LinearScan::build(&primitives, &shared);

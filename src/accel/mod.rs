@@ -18,7 +18,7 @@ pub mod mesh;
 pub mod primitive;
 pub mod wide;
 
-pub use linear::ShadowBundle;
+pub use linear::{PACKET_RAYS, ShadowBundle};
 pub use mesh::TriangleMesh;
 pub use primitive::{CappedHyperboloid, Primitive, PrimitiveShape, SurfaceHit};
 
@@ -180,6 +180,23 @@ impl Accelerator {
                 |index| primitives[index as usize].element,
             ),
             Accelerator::Wide(wide) => wide.nearest(primitives, shared, ray),
+        }
+    }
+
+    /// The nearest hits of [`PACKET_RAYS`] rays that leave one origin, when
+    /// this accelerator tests such rays side by side (the linear scan):
+    /// each [`Accelerator::intersect`]'s answer, bit for bit. `None` from
+    /// the trees, which test each ray on its own.
+    #[inline(always)]
+    pub fn intersect_from_one_origin(
+        &self,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        rays: &[Ray; PACKET_RAYS],
+    ) -> Option<[Option<(f64, u32, u32)>; PACKET_RAYS]> {
+        match self {
+            Accelerator::Linear(scan) => Some(scan.intersect_from_one_origin(primitives, shared, rays)),
+            _ => None,
         }
     }
 

@@ -1,7 +1,9 @@
 //! Numbers side by side: code written once over [`Lane`] runs on one `f64`
 //! or on four at a time.
 //!
-//! A soft shadow makes tens of disc points, each the same short chain of
+//! The linear scan tests a pixel's camera rays, which leave one point,
+//! four at a time in these lanes (`accel::linear`). And a soft shadow
+//! makes tens of disc points, each the same short chain of
 //! arithmetic (a division, two polynomials, selects); written over
 //! [`Lane`], the chain runs on one point as `f64`, or on four points per
 //! instruction as [`avx::F64x4Avx`] (x86-64, one AVX register, for CPUs
@@ -81,9 +83,10 @@ pub const LANES: usize = 4;
 #[cfg(target_arch = "x86_64")]
 pub mod avx {
     use std::arch::x86_64::{
-        __m256d, _CMP_EQ_OQ, _CMP_GT_OQ, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_blendv_pd,
-        _mm256_cmp_pd, _mm256_div_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd,
-        _mm256_sub_pd,
+        __m256d, _CMP_EQ_OQ, _CMP_GT_OQ, _mm256_add_epi64, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd,
+        _mm256_blendv_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_div_pd,
+        _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd,
+        _mm256_storeu_pd, _mm256_sub_pd,
     };
     use std::ops::{Add, Div, Mul, Sub};
 
@@ -122,6 +125,39 @@ pub mod avx {
             // the write is of 4 f64s.
             unsafe { _mm256_storeu_pd(values.as_mut_ptr(), self.0) };
             values
+        }
+    }
+
+    impl MaskAvx {
+        /// The mask as bits, lane `i` in bit `i`.
+        #[inline(always)]
+        pub fn bits(self) -> u32 {
+            // SAFETY: a mask exists only on a CPU with AVX (see
+            // `F64x4Avx::load`).
+            unsafe { _mm256_movemask_pd(self.0) as u32 }
+        }
+
+        /// Per lane, either mask true.
+        #[inline(always)]
+        pub fn or(self, other: MaskAvx) -> MaskAvx {
+            // SAFETY: as for `bits`.
+            MaskAvx(unsafe { _mm256_or_pd(self.0, other.0) })
+        }
+    }
+
+    impl F64x4Avx {
+        /// `f64::next_up` of each lane, for lanes that hold positive
+        /// finite numbers (there it is the next bit pattern); other lanes
+        /// get an unspecified value.
+        #[inline(always)]
+        pub fn next_up_of_positive_finite(self) -> F64x4Avx {
+            // SAFETY: a value exists only on a CPU with AVX2 (see `load`).
+            F64x4Avx(unsafe {
+                _mm256_castsi256_pd(_mm256_add_epi64(
+                    _mm256_castpd_si256(self.0),
+                    _mm256_set1_epi64x(1),
+                ))
+            })
         }
     }
 
@@ -233,5 +269,44 @@ mod tests {
             |values| unsafe { avx::F64x4Avx::load(values) },
             avx::F64x4Avx::to_array,
         );
+    }
+
+    /// The AVX type's own operations: masks as bits and their union, and
+    /// the next number up of positive finite lanes (the largest finite
+    /// one's is infinity, as `f64::next_up` says).
+    #[test]
+    fn avx_masks_and_next_up_match_their_scalar_meaning() {
+        if !crate::cpu_features::has_avx2_and_fma() {
+            eprintln!("this CPU has no AVX2 and FMA: the AVX lanes are not used here");
+            return;
+        }
+        // SAFETY: the features were detected above.
+        let (a, b) = unsafe { (avx::F64x4Avx::load(A), avx::F64x4Avx::load(B)) };
+        let expected = |mask: [bool; LANES]| {
+            (0..LANES)
+                .filter(|&lane| mask[lane])
+                .map(|lane| 1 << lane)
+                .sum::<u32>()
+        };
+        assert_eq!(
+            a.greater_than(b).bits(),
+            expected(std::array::from_fn(|lane| A[lane] > B[lane]))
+        );
+        assert_eq!(
+            a.greater_than(b).or(a.equal(a.constant(-0.0))).bits(),
+            expected(std::array::from_fn(|lane| A[lane] > B[lane] || A[lane] == 0.0))
+        );
+        let positive = [f64::MIN_POSITIVE * f64::EPSILON, 1.0, 1.0 / 3.0, f64::MAX];
+        // SAFETY: as above.
+        let next = unsafe { avx::F64x4Avx::load(positive) }
+            .next_up_of_positive_finite()
+            .to_array();
+        for lane in 0..LANES {
+            assert_eq!(
+                next[lane].to_bits(),
+                positive[lane].next_up().to_bits(),
+                "lane {lane}"
+            );
+        }
     }
 }

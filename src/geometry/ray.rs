@@ -21,7 +21,7 @@ use glam::DVec3;
 /// World-space rays carry unit directions, so `t` is a distance. Rays mapped
 /// into an object's space keep the unnormalised direction, so the same `t`
 /// names the same point in both spaces.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Ray {
     pub origin: DVec3,
     pub direction: DVec3,

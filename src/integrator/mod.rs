@@ -14,7 +14,7 @@ pub mod whitted;
 
 pub use whitted::{
     LightOutcome, MIN_RAY_WEIGHT, NoObserver, RayKind, TraceObserver, TraceScratch, trace_camera_ray,
-    trace_camera_ray_observed,
+    trace_camera_ray_observed, trace_camera_ray_with_first_hit,
 };
 
 /// Rays cast, by kind, and non-finite values caught.

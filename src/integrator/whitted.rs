@@ -187,6 +187,36 @@ pub fn trace_camera_ray_observed<O: TraceObserver>(
     counts: &mut RayCounts,
     observer: &mut O,
 ) -> Color {
+    trace_camera_ray_with_first_hit(
+        world,
+        settings,
+        ray,
+        None,
+        differential,
+        key,
+        scratch,
+        counts,
+        observer,
+    )
+}
+
+/// [`trace_camera_ray_observed`] with the camera ray's nearest hit
+/// `(t, part, primitive)`, when `known_first_hit` is `Some`, already
+/// found as [`World::intersect`] finds it (several camera rays are
+/// intersected side by side by [`World::nearest_from_one_origin`]).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    ray: Ray,
+    mut known_first_hit: Option<Option<(f64, u32, u32)>>,
+    differential: Option<RayDifferential>,
+    key: &SampleKey,
+    scratch: &mut TraceScratch,
+    counts: &mut RayCounts,
+    observer: &mut O,
+) -> Color {
     let mut next_dimension = FIRST_SHADING_DIMENSION;
     scratch.shadow_variance = Color::ZERO;
     scratch.shadow_hints.resize(world.lights.len(), None);
@@ -213,7 +243,14 @@ pub fn trace_camera_ray_observed<O: TraceObserver>(
         if O::ACTIVE {
             observer.ray_started(current.kind, current.depth, &current.ray, current.weight);
         }
-        let Some(hit) = world.intersect(&current.ray) else {
+        // Only the camera ray, the first taken from the list, can have
+        // its hit known.
+        let found = match known_first_hit.take() {
+            Some(Some(nearest)) => Some(world.hit_at(&current.ray, nearest)),
+            Some(None) => None,
+            None => world.intersect(&current.ray),
+        };
+        let Some(hit) = found else {
             if O::ACTIVE {
                 observer.ray_missed(current.weight * world.background);
             }

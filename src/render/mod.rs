@@ -24,9 +24,13 @@ pub use settings::{
 };
 pub use stats::{BudgetOutcome, MeshMemory, NoiseEstimate, RenderStats, TextureMemory};
 
+use crate::accel::PACKET_RAYS;
 use crate::color::Color;
 use crate::film::Framebuffer;
-use crate::integrator::{NoObserver, RayCounts, TraceObserver, TraceScratch, trace_camera_ray_observed};
+use crate::geometry::ray::Ray;
+use crate::integrator::{
+    NoObserver, RayCounts, TraceObserver, TraceScratch, trace_camera_ray_with_first_hit,
+};
 use crate::sampling::{ReplicateSample, SampleKey, pixel_sample, replicate_pixel_sample};
 use crate::world::World;
 
@@ -524,37 +528,57 @@ fn differential_spacing(samples_per_pixel: u32) -> f64 {
 /// time-budget pixel converges to the same value as a uniform one.
 pub(crate) const REPLICATE_DIFFERENTIAL_SPACING: f64 = 0.125;
 
-/// One camera sample of pixel `(x, y)` at `offset` inside it: the colour
-/// its ray brings back, with a non-finite colour counted and taken as
-/// black.
+/// A camera sample: its film position and ray.
+#[derive(Clone, Copy, Debug, Default)]
+struct CameraSample {
+    film: (f64, f64),
+    ray: Ray,
+}
+
+/// The camera sample of pixel `(x, y)` (from `key`) at `offset` inside it.
+#[inline(always)]
+fn camera_sample(settings: &RenderSettings, key: &SampleKey, offset: glam::DVec2) -> CameraSample {
+    let film = (f64::from(key.x()) + offset.x, f64::from(key.y()) + offset.y);
+    CameraSample {
+        film,
+        ray: settings.camera.primary_ray(film.0, film.1),
+    }
+}
+
+/// The colour a camera sample's ray brings back (its first hit already
+/// found when `known_first_hit` is `Some`), with a non-finite colour
+/// counted and taken as black. The ray's differential, which sizes texture
+/// footprints, is made here when the world filters textures by footprint.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn trace_pixel_sample<O: TraceObserver>(
+fn trace_camera_sample<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
     key: &SampleKey,
-    offset: glam::DVec2,
+    sample: &CameraSample,
+    known_first_hit: Option<Option<(f64, u32, u32)>>,
     spacing: f64,
     scratch: &mut TraceScratch,
     stats: &mut RowStats,
     observer: &mut O,
 ) -> Color {
-    let (film_x, film_y) = (f64::from(key.x()) + offset.x, f64::from(key.y()) + offset.y);
     if O::ACTIVE {
-        observer.sample_started(key.sample(), (film_x, film_y));
+        observer.sample_started(key.sample(), sample.film);
     }
-    let (ray, differential) = if world.needs_footprints {
-        let (ray, differential) = settings
-            .camera
-            .primary_ray_with_differential(film_x, film_y, spacing);
-        (ray, Some(differential))
+    let differential = if world.needs_footprints {
+        Some(
+            settings
+                .camera
+                .differential_at(sample.film.0, sample.film.1, spacing),
+        )
     } else {
-        (settings.camera.primary_ray(film_x, film_y), None)
+        None
     };
-    let mut color = trace_camera_ray_observed(
+    let mut color = trace_camera_ray_with_first_hit(
         world,
         settings,
-        ray,
+        sample.ray,
+        known_first_hit,
         differential,
         key,
         scratch,
@@ -569,6 +593,103 @@ fn trace_pixel_sample<O: TraceObserver>(
         observer.sample_finished(color);
     }
     color
+}
+
+/// A pixel's samples in the order they are taken: sample `number`'s key
+/// and offset inside the pixel, and what to do with its colour. (A trait
+/// rather than closures, whose calls the optimiser may leave out of line,
+/// and so out of the CPU-specific build of the pixel loop.)
+trait PixelSamples {
+    fn key_and_offset(&self, number: u32) -> (SampleKey, glam::DVec2);
+    fn take_color(&mut self, number: u32, color: Color);
+}
+
+/// Samples `0 .. count` of `samples`, in that order. Where the world
+/// intersects rays side by side (the linear scan), the camera rays of
+/// [`PACKET_RAYS`] consecutive samples are intersected together first;
+/// the colours are the same bits either way, since the tracer then starts
+/// from the hit the lone test would have found.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn trace_pixel_samples<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    count: u32,
+    samples: &mut impl PixelSamples,
+    spacing: f64,
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+    observer: &mut O,
+) {
+    let mut next = 0;
+    if world.intersects_side_by_side() {
+        while count - next >= PACKET_RAYS as u32 {
+            let mut keys = [SampleKey::default(); PACKET_RAYS];
+            let mut camera_samples = [CameraSample::default(); PACKET_RAYS];
+            let mut rays = [Ray::default(); PACKET_RAYS];
+            for lane in 0..PACKET_RAYS {
+                let (key, offset) = samples.key_and_offset(next + lane as u32);
+                keys[lane] = key;
+                camera_samples[lane] = camera_sample(settings, &key, offset);
+                rays[lane] = camera_samples[lane].ray;
+            }
+            let Some(first_hits) = world.nearest_from_one_origin(&rays) else {
+                break;
+            };
+            for lane in 0..PACKET_RAYS {
+                let color = trace_camera_sample(
+                    world,
+                    settings,
+                    &keys[lane],
+                    &camera_samples[lane],
+                    Some(first_hits[lane]),
+                    spacing,
+                    scratch,
+                    stats,
+                    observer,
+                );
+                samples.take_color(next, color);
+                next += 1;
+            }
+        }
+    }
+    for number in next..count {
+        let (key, offset) = samples.key_and_offset(number);
+        let sample = camera_sample(settings, &key, offset);
+        let color = trace_camera_sample(
+            world, settings, &key, &sample, None, spacing, scratch, stats, observer,
+        );
+        samples.take_color(number, color);
+    }
+}
+
+/// The samples of [`single_set_pixel`], with Welford's running mean and
+/// sum of squared deviations of their colours.
+struct SingleSet<'a> {
+    pixel_key: SampleKey,
+    settings: &'a RenderSettings,
+    count: u32,
+    mean: Color,
+    squared_deviations: Color,
+}
+
+impl PixelSamples for SingleSet<'_> {
+    #[inline(always)]
+    fn key_and_offset(&self, number: u32) -> (SampleKey, glam::DVec2) {
+        let key = self.pixel_key.with_sample(number);
+        (
+            key,
+            pixel_sample(self.settings.sampling.sampler, &key, self.count),
+        )
+    }
+
+    #[inline(always)]
+    fn take_color(&mut self, number: u32, color: Color) {
+        let n = f64::from(number + 1);
+        let delta = color - self.mean;
+        self.mean += delta / n;
+        self.squared_deviations += delta * (color - self.mean);
+    }
 }
 
 /// A pixel from one stratified (or Sobol) set of samples, the report's
@@ -586,27 +707,24 @@ fn single_set_pixel<O: TraceObserver>(
 ) -> PixelEstimate {
     let count = settings.sampling.samples_per_pixel.max(1);
     let spacing = differential_spacing(count);
-    let mut mean = Color::ZERO;
-    let mut squared_deviations = Color::ZERO;
-    let pixel_key = SampleKey::new(settings.seed, x, y, 0);
-    for sample in 0..count {
-        let key = pixel_key.with_sample(sample);
-        let offset = pixel_sample(settings.sampling.sampler, &key, count);
-        let color = trace_pixel_sample(world, settings, &key, offset, spacing, scratch, stats, observer);
-        // Welford's running mean and sum of squared deviations.
-        let n = f64::from(sample + 1);
-        let delta = color - mean;
-        mean += delta / n;
-        squared_deviations += delta * (color - mean);
-    }
+    let mut set = SingleSet {
+        pixel_key: SampleKey::new(settings.seed, x, y, 0),
+        settings,
+        count,
+        mean: Color::ZERO,
+        squared_deviations: Color::ZERO,
+    };
+    trace_pixel_samples(
+        world, settings, count, &mut set, spacing, scratch, stats, observer,
+    );
     let variance = if count > 1 {
         let n = f64::from(count);
-        squared_deviations / ((n - 1.0) * n)
+        set.squared_deviations / ((n - 1.0) * n)
     } else {
         scratch.shadow_variance
     };
     PixelEstimate {
-        color: mean,
+        color: set.mean,
         variance,
         samples: count,
     }
@@ -668,25 +786,25 @@ impl<'a> ReplicateSums<'a> {
         stats: &mut RowStats,
         observer: &mut O,
     ) {
-        let replicates = self.sums.len() as u32;
-        let pixel_key = SampleKey::new(settings.seed, x, y, 0);
-        for index in self.size..new_size {
-            for replicate in 0..replicates {
-                let key = pixel_key.with_sample(ReplicateSample { replicate, index }.sample(replicates));
-                // At one sample per pixel every replicate is the centre
-                // sample with soft-shadow rays of its own.
-                let offset = if settings.sampling.samples_per_pixel == 1 {
-                    glam::DVec2::splat(0.5)
-                } else {
-                    replicate_pixel_sample(settings.sampling.sampler, &key, replicates, new_size.max(1))
-                };
-                let color =
-                    trace_pixel_sample(world, settings, &key, offset, spacing, scratch, stats, observer);
-                self.sums[replicate as usize] += color;
-                self.lowest = self.lowest.min(color);
-                self.highest = self.highest.max(color);
-            }
-        }
+        let mut points = ReplicatePoints {
+            pixel_key: SampleKey::new(settings.seed, x, y, 0),
+            settings,
+            replicates: self.sums.len() as u32,
+            first_index: self.size,
+            new_size,
+            sums: self,
+        };
+        let count = new_size.saturating_sub(points.first_index) * points.replicates;
+        trace_pixel_samples(
+            world,
+            settings,
+            count,
+            &mut points,
+            spacing,
+            scratch,
+            stats,
+            observer,
+        );
         self.size = self.size.max(new_size);
     }
 
@@ -716,5 +834,57 @@ impl<'a> ReplicateSums<'a> {
             variance: squared_spread / (r * (r - 1.0)),
             samples,
         }
+    }
+}
+
+/// The points [`ReplicateSums::extend`] adds: point `first_index` of
+/// every replicate, then point `first_index + 1`, and so on.
+struct ReplicatePoints<'a, 'b> {
+    pixel_key: SampleKey,
+    settings: &'a RenderSettings,
+    replicates: u32,
+    first_index: u32,
+    new_size: u32,
+    sums: &'a mut ReplicateSums<'b>,
+}
+
+impl ReplicatePoints<'_, '_> {
+    #[inline(always)]
+    fn position(&self, number: u32) -> ReplicateSample {
+        ReplicateSample {
+            replicate: number % self.replicates,
+            index: self.first_index + number / self.replicates,
+        }
+    }
+}
+
+impl PixelSamples for ReplicatePoints<'_, '_> {
+    #[inline(always)]
+    fn key_and_offset(&self, number: u32) -> (SampleKey, glam::DVec2) {
+        let key = self
+            .pixel_key
+            .with_sample(self.position(number).sample(self.replicates));
+        // At one sample per pixel every replicate is the centre sample
+        // with soft-shadow rays of its own.
+        let offset = if self.settings.sampling.samples_per_pixel == 1 {
+            glam::DVec2::splat(0.5)
+        } else {
+            replicate_pixel_sample(
+                self.settings.sampling.sampler,
+                &key,
+                self.replicates,
+                self.new_size.max(1),
+            )
+        };
+        (key, offset)
+    }
+
+    #[inline(always)]
+    fn take_color(&mut self, number: u32, color: Color) {
+        let replicate = self.position(number).replicate as usize;
+        let sums = &mut *self.sums;
+        sums.sums[replicate] += color;
+        sums.lowest = sums.lowest.min(color);
+        sums.highest = sums.highest.max(color);
     }
 }

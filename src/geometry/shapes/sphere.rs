@@ -2,6 +2,7 @@
 
 use glam::DVec3;
 
+use crate::geometry::lanes::Lane;
 use crate::geometry::math::max_abs_component;
 use crate::geometry::quadratic::{nearest_root_in_range, quadratic_roots};
 use crate::geometry::ray::{Ray, SurfacePoint, position_error_bound};
@@ -58,20 +59,32 @@ impl Sphere {
         // ulps of `a |f|^2`, and the discriminant below by ~40; past this
         // allowance the discriminant is certainly negative, so the answer
         // (None) is the one the full test gives, bit for bit.
-        let scaled_distance = a * f_squared;
-        if scaled_distance - h * h
-            > a * (self.radius * self.radius) + WIDE_MISS_ALLOWANCE * scaled_distance + f64::MIN_POSITIVE
-        {
+        if self.line_passes_wide(f_squared, a, h) {
             return None;
         }
         self.precise_hit_distance(f, c, a, h, ray)
+    }
+
+    /// The wide-miss check of [`Sphere::nearest_hit_distance_with`], for
+    /// one ray (`f64`) or several side by side ([`Lane`], the same
+    /// operations in every lane): whether the line with `a = d.d` and
+    /// `h = f.d` passes clearly wide of the sphere, `f_squared` being
+    /// `|origin - center|^2`. Where it does, the precise test answers None.
+    #[inline(always)]
+    pub(crate) fn line_passes_wide<T: Lane>(&self, f_squared: f64, a: T, h: T) -> T::Mask {
+        let scaled_distance = a * a.constant(f_squared);
+        (scaled_distance - h * h).greater_than(
+            a * a.constant(self.radius * self.radius)
+                + a.constant(WIDE_MISS_ALLOWANCE) * scaled_distance
+                + a.constant(f64::MIN_POSITIVE),
+        )
     }
 
     /// The test's precise part, from the origin's terms `f` and `c`, `a =
     /// d.d` and `h = f.d` on: the closest approach, the discriminant and
     /// the roots.
     #[inline(always)]
-    fn precise_hit_distance(&self, f: DVec3, c: f64, a: f64, h: f64, ray: &Ray) -> Option<f64> {
+    pub(crate) fn precise_hit_distance(&self, f: DVec3, c: f64, a: f64, h: f64, ray: &Ray) -> Option<f64> {
         let closest_offset_squared = (f - ray.direction * (h / a)).length_squared();
         let discriminant = a * (self.radius * self.radius - closest_offset_squared);
         if discriminant < 0.0 {
@@ -99,10 +112,10 @@ impl Sphere {
 /// [`Sphere::origin_terms`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SphereOriginTerms {
-    f: DVec3,
+    pub(crate) f: DVec3,
     /// `f.f`.
-    f_squared: f64,
-    c: f64,
+    pub(crate) f_squared: f64,
+    pub(crate) c: f64,
 }
 
 /// The relative rounding allowance of the sphere test's wide-miss check:
