@@ -224,7 +224,9 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
     let hints = &mut scratch.shadow_hints;
     let shadow_bundle = &mut scratch.shadow_bundle;
     pending.clear();
-    pending.push(PendingRay {
+    // The camera ray is traced first, straight from here; the list holds
+    // the rays it causes.
+    let mut camera_ray = Some(PendingRay {
         ray,
         weight: Color::ONE,
         depth: 0,
@@ -234,7 +236,14 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
         differential,
     });
     let mut total = Color::ZERO;
-    while let Some(current) = pending.pop() {
+    loop {
+        let current = match camera_ray.take() {
+            Some(current) => current,
+            None => match pending.pop() {
+                Some(current) => current,
+                None => break,
+            },
+        };
         match current.kind {
             RayKind::Camera => counts.camera += 1,
             RayKind::Reflection => counts.reflection += 1,
