@@ -162,11 +162,14 @@ impl World {
         match &material.texture {
             None => Color::ONE,
             Some(texture) => {
-                let uv = hit.mesh_uv.unwrap_or_else(|| {
-                    self.primitives[hit.primitive]
+                // A match, not `unwrap_or_else`: the optimiser left the
+                // closure out of line, outside the CPU-specific build.
+                let uv = match hit.mesh_uv {
+                    Some(uv) => uv,
+                    None => self.primitives[hit.primitive]
                         .shape
-                        .texture_coordinates(hit.part, hit.object_position)
-                });
+                        .texture_coordinates(hit.part, hit.object_position),
+                };
                 texture.evaluate(uv, footprint, &self.images)
             }
         }
@@ -178,10 +181,12 @@ impl World {
     }
 
     /// The index of the material at a hit (caps may differ from surfaces).
+    #[inline(always)]
     pub fn material_index(&self, hit: &SurfaceHit) -> usize {
         self.primitives[hit.primitive].material_of_part(hit.part, &self.shared)
     }
 
+    #[inline(always)]
     pub fn material_of(&self, hit: &SurfaceHit) -> &Material {
         &self.materials[self.material_index(hit)]
     }

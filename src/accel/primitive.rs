@@ -285,7 +285,7 @@ impl Primitive {
     }
 
     /// The material of a part.
-    #[inline]
+    #[inline(always)]
     pub fn material_of_part(&self, part: u32, shared: &SharedGeometry) -> usize {
         match self.shape {
             PrimitiveShape::Mesh(mesh) => {

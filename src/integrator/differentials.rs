@@ -15,10 +15,11 @@
 //! Only scenes with a footprint-filtered texture pay for any of this
 //! ([`crate::world::World::needs_footprints`]).
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
-use crate::accel::{PrimitiveShape, SurfaceHit};
+use crate::accel::{Primitive, PrimitiveShape, SurfaceHit};
 use crate::geometry::ray::RayDifferential;
+use crate::geometry::transform::Transform;
 use crate::shading::fresnel::{reflect, refracted_cosine};
 use crate::shading::texture::UvFootprint;
 use crate::world::World;
@@ -81,34 +82,73 @@ fn offset_hit(world: &World, hit: &SurfaceHit, origin: DVec3, direction: DVec3) 
 /// offset hits.
 #[inline(always)]
 pub fn uv_footprint(world: &World, hit: &SurfaceHit, offsets: &OffsetHits) -> UvFootprint {
+    // Helper functions rather than closures: the optimiser left the
+    // closures out of line, and so out of the CPU-specific build of the
+    // pixel loop (docs/performance.md).
     let primitive = &world.primitives[hit.primitive];
     let transform = world.transform_of(hit.primitive);
-    let to_object = |p: DVec3| match transform {
-        Some(transform) => transform.point_to_object(p),
-        None => p,
+    let uv = match hit.mesh_uv {
+        Some(uv) => uv,
+        None => uv_on_part(world, primitive, hit.part, hit.object_position),
     };
-    // Texture coordinates of an object-space point on (the plane of) the
-    // part that was hit.
-    let uv_at = |p: DVec3| match primitive.shape {
-        PrimitiveShape::Mesh(mesh) => world.shared.meshes[mesh as usize].uv_at(hit.part, p),
-        _ => primitive.shape.texture_coordinates(hit.part, p),
-    };
-    let uv = hit.mesh_uv.unwrap_or_else(|| uv_at(hit.object_position));
-    let periodic = primitive
-        .shape
-        .analytic_part(hit.part)
-        .is_some_and(|shape| shape.texture_u_is_periodic());
-    let difference = |p: DVec3| {
-        let mut d = uv_at(to_object(p)) - uv;
-        if periodic {
-            d.x -= d.x.round();
-        }
-        d
+    let periodic = match primitive.shape.analytic_part(hit.part) {
+        Some(shape) => shape.texture_u_is_periodic(),
+        None => false,
     };
     UvFootprint {
-        along_x: difference(offsets.x.position),
-        along_y: difference(offsets.y.position),
+        along_x: uv_difference(
+            world,
+            primitive,
+            hit.part,
+            transform,
+            offsets.x.position,
+            uv,
+            periodic,
+        ),
+        along_y: uv_difference(
+            world,
+            primitive,
+            hit.part,
+            transform,
+            offsets.y.position,
+            uv,
+            periodic,
+        ),
     }
+}
+
+/// Texture coordinates of an object-space point on (the plane of) `part`
+/// of `primitive`.
+#[inline(always)]
+fn uv_on_part(world: &World, primitive: &Primitive, part: u32, object_point: DVec3) -> DVec2 {
+    match primitive.shape {
+        PrimitiveShape::Mesh(mesh) => world.shared.meshes[mesh as usize].uv_at(part, object_point),
+        _ => primitive.shape.texture_coordinates(part, object_point),
+    }
+}
+
+/// The change of texture coordinates from `uv` to those at the
+/// world-space `position` on `part` of `primitive` (with the whole turns
+/// taken out where `u` is periodic).
+#[inline(always)]
+fn uv_difference(
+    world: &World,
+    primitive: &Primitive,
+    part: u32,
+    transform: Option<&Transform>,
+    position: DVec3,
+    uv: DVec2,
+    periodic: bool,
+) -> DVec2 {
+    let object_point = match transform {
+        Some(transform) => transform.point_to_object(position),
+        None => position,
+    };
+    let mut difference = uv_on_part(world, primitive, part, object_point) - uv;
+    if periodic {
+        difference.x -= difference.x.round();
+    }
+    difference
 }
 
 /// The normal of `offset` on the side `facing` (the main ray's facing
