@@ -91,20 +91,55 @@ impl TriangleMesh {
     }
 
     /// The nearest `(t, triangle)` of an object-space ray.
+    ///
+    /// The traversal is a function of its own, too large to inline into
+    /// the pixel loop, so it is built twice like the pixel loop (for
+    /// baseline x86-64 and for AVX2 and FMA, picked at run time by
+    /// [`crate::cpu_features::has_avx2_and_fma`]); the same bits either way.
     pub fn nearest_hit(&self, ray: &Ray) -> Option<(f64, u32)> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu_features::has_avx2_and_fma() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { self.nearest_hit_avx2_fma(ray) };
+        }
         let sheared = ShearedRay::new(ray);
         self.bvh
             .nearest(
                 ray,
-                |triangle, limited| {
-                    let [a, b, c] = self.corners(triangle);
-                    let mut prepared = sheared;
-                    prepared.set_t_max(limited.t_max);
-                    intersect(&prepared, a, b, c).map(|hit| (hit.t, triangle))
-                },
+                |triangle, limited| self.triangle_hit(&sheared, triangle, limited),
                 |triangle| triangle,
             )
             .map(|(t, triangle, _)| (t, triangle))
+    }
+
+    /// [`TriangleMesh::nearest_hit`] compiled for AVX2 and FMA. The
+    /// triangle test's closure is written here, not shared: a closure gets
+    /// the features of the function it is written in, and the optimiser
+    /// leaves this one out of line.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn nearest_hit_avx2_fma(&self, ray: &Ray) -> Option<(f64, u32)> {
+        let sheared = ShearedRay::new(ray);
+        self.bvh
+            .nearest(
+                ray,
+                |triangle, limited| self.triangle_hit(&sheared, triangle, limited),
+                |triangle| triangle,
+            )
+            .map(|(t, triangle, _)| (t, triangle))
+    }
+
+    /// The hit `(t, triangle)` of the ray `sheared` was made from on
+    /// `triangle`, within `limited`'s `t_max`.
+    #[inline(always)]
+    fn triangle_hit(&self, sheared: &ShearedRay, triangle: u32, limited: &Ray) -> Option<(f64, u32)> {
+        let [a, b, c] = self.corners(triangle);
+        let mut prepared = *sheared;
+        prepared.set_t_max(limited.t_max);
+        intersect(&prepared, a, b, c).map(|hit| (hit.t, triangle))
     }
 
     /// The texture coordinates at an object-space point on the plane of

@@ -91,7 +91,7 @@ fn owns_edge(from: DVec3, to: DVec3) -> bool {
 }
 
 /// The hit of `ray` on the triangle `(p0, p1, p2)` in `(0, ray.t_max)`.
-#[inline]
+#[inline(always)]
 pub fn intersect(ray: &ShearedRay, p0: DVec3, p1: DVec3, p2: DVec3) -> Option<TriangleHit> {
     let a = ray.transform(p0);
     let b = ray.transform(p1);
