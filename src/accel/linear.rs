@@ -436,36 +436,10 @@ impl LinearScan {
                 }
             }
         }
-        if !self.others.is_empty() {
-            let mut limited: [Ray; PACKET_RAYS] =
-                std::array::from_fn(|lane| limited_to(&rays[lane], nearest[lane]));
-            for other in &self.others {
-                // Lanes whose ray the bound's first two tests reject (the
-                // same operations as `BoundingSphere::may_hit`'s, which
-                // then rejects them too) skip the primitive.
-                let rejected = other.bound.map_or(0, |bound| {
-                    let f = origin - bound.center;
-                    let h = dot_with_directions(f);
-                    let distance_squared = f.length_squared();
-                    let mut rejected = bound.line_passes_wide(distance_squared, a, h).bits();
-                    if distance_squared > bound.radius * bound.radius {
-                        rejected |= h.greater_than(zero).bits();
-                    }
-                    rejected
-                });
-                if rejected == EVERY_LANE {
-                    continue;
-                }
-                for lane in 0..PACKET_RAYS {
-                    if rejected & (1 << lane) != 0 {
-                        continue;
-                    }
-                    if let Some((t, part)) = Self::other_hit(other, primitives, shared, &limited[lane]) {
-                        keep_nearer(&mut nearest[lane], t, part, other.index);
-                        limited[lane].t_max = t.next_up();
-                    }
-                }
-            }
+        // The general list one ray at a time (rendering takes this path
+        // only where the list is empty: `intersects_side_by_side`).
+        for (ray, nearest) in rays.iter().zip(&mut nearest) {
+            self.keep_nearest_of_others(primitives, shared, ray, nearest);
         }
         nearest
     }

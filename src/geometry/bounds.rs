@@ -3,7 +3,6 @@
 
 use glam::DVec3;
 
-use super::lanes::Lane;
 use super::math::max_abs_component;
 use super::ray::Ray;
 
@@ -47,7 +46,13 @@ impl BoundingSphere {
         if outside && h > 0.0 {
             return false;
         }
-        if self.line_passes_wide(distance_squared, a, h) {
+        // a |f - d h/a|^2 = a |f|^2 - h^2: `a` times the squared distance
+        // from the centre to the ray's line. Its rounding error is a few
+        // ulps of a |f|^2 (h^2 <= a |f|^2 by Cauchy-Schwarz).
+        let scaled_distance = a * distance_squared;
+        if scaled_distance - h * h
+            > a * radius_squared + BOUND_TEST_ROUNDING * scaled_distance + f64::MIN_POSITIVE
+        {
             return false;
         }
         // From outside, the ray travels at least |f| - r before it can
@@ -55,26 +60,6 @@ impl BoundingSphere {
         // |f| > r + t_max |d|; |d| = sqrt(a) <= (1 + a) / 2.
         let reach = self.radius + ray.t_max * (0.5 + 0.5 * a);
         !(outside && distance_squared > reach * reach * (1.0 + BOUND_TEST_ROUNDING) + f64::MIN_POSITIVE)
-    }
-}
-
-impl BoundingSphere {
-    /// [`BoundingSphere::may_hit`]'s line test, for one ray (`f64`) or
-    /// several side by side ([`Lane`], the same operations in every lane):
-    /// whether the line with `a = d.d` and `h = f.d` (`f` the origin's
-    /// offset from the centre, `distance_squared` its `f.f`) passes
-    /// certainly wide of the sphere.
-    #[inline(always)]
-    pub fn line_passes_wide<T: Lane>(&self, distance_squared: f64, a: T, h: T) -> T::Mask {
-        // a |f - d h/a|^2 = a |f|^2 - h^2: `a` times the squared distance
-        // from the centre to the ray's line. Its rounding error is a few
-        // ulps of a |f|^2 (h^2 <= a |f|^2 by Cauchy-Schwarz).
-        let scaled_distance = a * a.constant(distance_squared);
-        (scaled_distance - h * h).greater_than(
-            a * a.constant(self.radius * self.radius)
-                + a.constant(BOUND_TEST_ROUNDING) * scaled_distance
-                + a.constant(f64::MIN_POSITIVE),
-        )
     }
 }
 

@@ -252,8 +252,7 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
         if O::ACTIVE {
             observer.ray_started(current.kind, current.depth, &current.ray, current.weight);
         }
-        // Only the camera ray, the first taken from the list, can have
-        // its hit known.
+        // Only the camera ray, the first traced, can have its hit known.
         let found = match known_first_hit.take() {
             Some(Some(nearest)) => Some(world.hit_at(&current.ray, nearest)),
             Some(None) => None,
