@@ -210,60 +210,105 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
     ray: Ray,
-    mut known_first_hit: Option<Option<(f64, u32, u32)>>,
+    known_first_hit: Option<Option<(f64, u32, u32)>>,
     differential: Option<RayDifferential>,
     key: &SampleKey,
     scratch: &mut TraceScratch,
     counts: &mut RayCounts,
     observer: &mut O,
 ) -> Color {
-    let mut next_dimension = FIRST_SHADING_DIMENSION;
     scratch.shadow_variance = Color::ZERO;
     scratch.shadow_hints.resize(world.lights.len(), None);
     let pending = &mut scratch.pending;
-    let hints = &mut scratch.shadow_hints;
-    let shadow_bundle = &mut scratch.shadow_bundle;
     pending.clear();
-    // The camera ray is traced first, straight from here; the list holds
+    let mut tracer = RayTracer {
+        world,
+        settings,
+        key,
+        next_dimension: FIRST_SHADING_DIMENSION,
+        hints: &mut scratch.shadow_hints,
+        shadow_bundle: &mut scratch.shadow_bundle,
+        counts,
+        observer,
+        total: Color::ZERO,
+        shadow_variance: Color::ZERO,
+    };
+    // The camera ray is traced first, where it is built (so it is never
+    // copied, and its constant fields fold into the code); the list holds
     // the rays it causes.
-    let mut camera_ray = Some(PendingRay {
-        ray,
-        weight: Color::ONE,
-        depth: 0,
-        kind: RayKind::Camera,
-        extinction: Color::ZERO,
-        media: MediumStack::default(),
-        differential,
-    });
-    let mut total = Color::ZERO;
-    loop {
-        let current = match camera_ray.take() {
-            Some(current) => current,
-            None => match pending.pop() {
-                Some(current) => current,
-                None => break,
-            },
-        };
+    tracer.trace(
+        &PendingRay {
+            ray,
+            weight: Color::ONE,
+            depth: 0,
+            kind: RayKind::Camera,
+            extinction: Color::ZERO,
+            media: MediumStack::default(),
+            differential,
+        },
+        known_first_hit,
+        pending,
+    );
+    while let Some(current) = pending.pop() {
+        tracer.trace(&current, None, pending);
+    }
+    scratch.shadow_variance = tracer.shadow_variance;
+    tracer.total
+}
+
+/// The state of one camera ray's trace: what every ray of its tree reads,
+/// and the sums they add to.
+struct RayTracer<'a, O: TraceObserver> {
+    world: &'a World,
+    settings: &'a RenderSettings,
+    key: &'a SampleKey,
+    /// The next random dimension for a soft-shadow estimate.
+    next_dimension: u32,
+    hints: &'a mut [Option<u32>],
+    shadow_bundle: &'a mut ShadowBundle,
+    counts: &'a mut RayCounts,
+    observer: &'a mut O,
+    /// The colour so far.
+    total: Color,
+    /// The soft-shadow variance so far (see [`TraceScratch`]).
+    shadow_variance: Color,
+}
+
+impl<O: TraceObserver> RayTracer<'_, O> {
+    /// Traces `current` (from its nearest hit `(t, part, primitive)` when
+    /// `known_first_hit` is `Some`): adds its hit's local shading to the
+    /// sums and its secondary rays to `pending`.
+    #[inline(always)]
+    fn trace(
+        &mut self,
+        current: &PendingRay,
+        known_first_hit: Option<Option<(f64, u32, u32)>>,
+        pending: &mut Vec<PendingRay>,
+    ) {
+        let RayTracer {
+            world, settings, key, ..
+        } = *self;
         match current.kind {
-            RayKind::Camera => counts.camera += 1,
-            RayKind::Reflection => counts.reflection += 1,
-            RayKind::Refraction => counts.refraction += 1,
+            RayKind::Camera => self.counts.camera += 1,
+            RayKind::Reflection => self.counts.reflection += 1,
+            RayKind::Refraction => self.counts.refraction += 1,
         }
         if O::ACTIVE {
-            observer.ray_started(current.kind, current.depth, &current.ray, current.weight);
+            self.observer
+                .ray_started(current.kind, current.depth, &current.ray, current.weight);
         }
         // Only the camera ray, the first traced, can have its hit known.
-        let found = match known_first_hit.take() {
+        let found = match known_first_hit {
             Some(Some(nearest)) => Some(world.hit_at(&current.ray, nearest)),
             Some(None) => None,
             None => world.intersect(&current.ray),
         };
         let Some(hit) = found else {
             if O::ACTIVE {
-                observer.ray_missed(current.weight * world.background);
+                self.observer.ray_missed(current.weight * world.background);
             }
-            total += current.weight * world.background;
-            continue;
+            self.total += current.weight * world.background;
+            return;
         };
         let weight = if current.extinction == Color::ZERO {
             current.weight
@@ -272,28 +317,29 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
         };
         let material = world.material_of(&hit);
         if O::ACTIVE {
-            observer.ray_hit(&hit, weight);
+            self.observer.ray_hit(&hit, weight);
         }
         let offsets = current
             .differential
             .as_ref()
             .and_then(|d| differentials::offset_hits(world, &hit, d));
-        if let Some(continued) = past_false_interface(world, &hit, &current, weight, offsets.as_ref()) {
+        if let Some(continued) = past_false_interface(world, &hit, current, weight, offsets.as_ref()) {
             if O::ACTIVE {
-                observer.passed_false_interface();
+                self.observer.passed_false_interface();
             }
             if O::ACTIVE {
-                observer.ray_queued(continued.kind, Color::ONE, continued.weight, true);
+                self.observer
+                    .ray_queued(continued.kind, Color::ONE, continued.weight, true);
             }
             pending.push(continued);
-            continue;
+            return;
         }
         let mut sampler = ShadowSampler {
             key,
-            next_dimension: &mut next_dimension,
+            next_dimension: &mut self.next_dimension,
             variance: Color::ZERO,
-            hints,
-            shadow_bundle,
+            hints: self.hints,
+            shadow_bundle: self.shadow_bundle,
         };
         let local = shade_direct(
             world,
@@ -302,8 +348,8 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
             &current.ray,
             material,
             &mut sampler,
-            counts,
-            observer,
+            self.counts,
+            self.observer,
         );
         // Only a texture filtered over the footprint needs it (other
         // materials of a scene that has one skip the texture lookups).
@@ -318,25 +364,24 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
             .map(|offsets| differentials::uv_footprint(world, &hit, offsets));
         let factor = weight * world.base_color(&hit, material, footprint.as_ref());
         if O::ACTIVE {
-            observer.shaded(factor, local);
+            self.observer.shaded(factor, local);
         }
-        total += factor * local;
-        scratch.shadow_variance += factor * factor * sampler.variance;
+        self.total += factor * local;
+        self.shadow_variance += factor * factor * sampler.variance;
         if current.depth < settings.reflection_depth {
             spawn_secondary_rays(
                 world,
                 settings,
                 &hit,
-                &current,
+                current,
                 weight,
                 material,
                 offsets.as_ref(),
                 pending,
-                observer,
+                self.observer,
             );
         }
     }
-    total
 }
 
 /// The normal on the side the ray arrived from.
