@@ -73,6 +73,83 @@ pub struct LinearScan {
     sphere_cull_bounds: Vec<BoundingSphere>,
     planes: Vec<ScannedPlane>,
     others: Vec<ScannedPrimitive>,
+    /// `spheres`, four to an entry, for one ray against four spheres.
+    sphere_quads: Vec<SphereQuad>,
+    /// `planes`, four to an entry.
+    plane_quads: Vec<PlaneQuad>,
+}
+
+/// Four spheres of the sphere list side by side, one per lane (a last
+/// quad may have fewer: `lanes` marks those present).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SphereQuad {
+    center_x: [f64; LANES],
+    center_y: [f64; LANES],
+    center_z: [f64; LANES],
+    /// `radius * radius`, as the scalar test computes it.
+    radius_squared: [f64; LANES],
+    /// The quad's spheres, lane `i` in bit `i`.
+    lanes: u32,
+    /// The position of lane 0's sphere in the sphere list.
+    first: usize,
+}
+
+/// Four planes of the plane list side by side (see [`SphereQuad`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PlaneQuad {
+    point_x: [f64; LANES],
+    point_y: [f64; LANES],
+    point_z: [f64; LANES],
+    normal_x: [f64; LANES],
+    normal_y: [f64; LANES],
+    normal_z: [f64; LANES],
+    lanes: u32,
+}
+
+impl SphereQuad {
+    fn of(spheres: &[ScannedSphere], first: usize) -> SphereQuad {
+        let mut quad = SphereQuad {
+            center_x: [0.0; LANES],
+            center_y: [0.0; LANES],
+            center_z: [0.0; LANES],
+            radius_squared: [0.0; LANES],
+            lanes: 0,
+            first,
+        };
+        for (lane, scanned) in spheres.iter().enumerate() {
+            let sphere = &scanned.sphere;
+            quad.center_x[lane] = sphere.center.x;
+            quad.center_y[lane] = sphere.center.y;
+            quad.center_z[lane] = sphere.center.z;
+            quad.radius_squared[lane] = sphere.radius * sphere.radius;
+            quad.lanes |= 1 << lane;
+        }
+        quad
+    }
+}
+
+impl PlaneQuad {
+    fn of(planes: &[ScannedPlane]) -> PlaneQuad {
+        let mut quad = PlaneQuad {
+            point_x: [0.0; LANES],
+            point_y: [0.0; LANES],
+            point_z: [0.0; LANES],
+            normal_x: [0.0; LANES],
+            normal_y: [0.0; LANES],
+            normal_z: [0.0; LANES],
+            lanes: 0,
+        };
+        for (lane, plane) in planes.iter().enumerate() {
+            quad.point_x[lane] = plane.point.x;
+            quad.point_y[lane] = plane.point.y;
+            quad.point_z[lane] = plane.point.z;
+            quad.normal_x[lane] = plane.normal.x;
+            quad.normal_y[lane] = plane.normal.y;
+            quad.normal_z[lane] = plane.normal.z;
+            quad.lanes |= 1 << lane;
+        }
+        quad
+    }
 }
 
 /// What the scan knows about a bundle of shadow rays: rays that all leave
@@ -191,6 +268,16 @@ impl LinearScan {
                 }
             }
         }
+        scan.sphere_quads = (0..scan.spheres.len())
+            .step_by(LANES)
+            .map(|first| {
+                SphereQuad::of(
+                    &scan.spheres[first..(first + LANES).min(scan.spheres.len())],
+                    first,
+                )
+            })
+            .collect();
+        scan.plane_quads = scan.planes.chunks(LANES).map(PlaneQuad::of).collect();
         scan
     }
 
@@ -199,6 +286,8 @@ impl LinearScan {
         self.spheres.len() * (std::mem::size_of::<ScannedSphere>() + std::mem::size_of::<BoundingSphere>())
             + self.planes.len() * std::mem::size_of::<ScannedPlane>()
             + self.others.len() * std::mem::size_of::<ScannedPrimitive>()
+            + self.sphere_quads.len() * std::mem::size_of::<SphereQuad>()
+            + self.plane_quads.len() * std::mem::size_of::<PlaneQuad>()
     }
 
     /// The general test of one primitive of the `others` list.
@@ -530,9 +619,31 @@ impl LinearScan {
         false
     }
 
-    /// Whether anything lies along `ray` within `(0, ray.t_max)`.
+    /// Whether anything lies along `ray` within `(0, ray.t_max)`. Where
+    /// the CPU has AVX2, the ray meets four spheres, then four planes, at
+    /// a time ([`LinearScan::occluded_avx2`]); the answer is the same.
     #[inline(always)]
     pub fn occluded(&self, primitives: &[Primitive], shared: &SharedGeometry, ray: &Ray) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.occlusion_in_lanes_pays() && crate::cpu_features::has_avx2_and_fma() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { self.occluded_avx2(primitives, shared, ray) };
+        }
+        self.occluded_one_by_one(primitives, shared, ray)
+    }
+
+    /// Whether [`LinearScan::occluded_avx2`] pays: more spheres and planes
+    /// than one quad holds, and no general list (whose test ran slower in
+    /// that function than inlined in the tracer). Measured in
+    /// docs/performance.md.
+    #[inline(always)]
+    fn occlusion_in_lanes_pays(&self) -> bool {
+        self.others.is_empty() && self.spheres.len() + self.planes.len() > LANES
+    }
+
+    /// [`LinearScan::occluded`] one primitive after another.
+    #[inline(always)]
+    fn occluded_one_by_one(&self, primitives: &[Primitive], shared: &SharedGeometry, ray: &Ray) -> bool {
         for scanned in &self.spheres {
             if scanned.sphere.nearest_hit_distance(ray).is_some() {
                 return true;
@@ -540,6 +651,123 @@ impl LinearScan {
         }
         for plane in &self.planes {
             if plane_hit_parameter(ray, plane.point, plane.normal).is_some() {
+                return true;
+            }
+        }
+        for other in &self.others {
+            if Self::other_blocks(other, primitives, shared, ray) {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+impl LinearScan {
+    /// [`LinearScan::occluded`] in AVX2 registers: one ray against the
+    /// spheres and then the planes four at a time, the general list after
+    /// them one by one. A function of its own, not inlined into the pixel
+    /// loop (see [`LinearScan::intersect_from_one_origin_avx2`]).
+    ///
+    /// Each lane computes its primitive's scalar test with the same
+    /// operations in the same order: for spheres `f = origin - center`,
+    /// `f.f`, `c`, `h = f.d` and the two checks that answer "miss" before
+    /// a division (a lane they clear goes on to the precise test, on the
+    /// same numbers), for planes the origin term, the denominator, the
+    /// quotient and its range. Each lane so answers as its primitive's
+    /// scalar test does, and the ray is occluded when any does: the order
+    /// of the tests cannot change that answer.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline(never)]
+    unsafe fn occluded_avx2(&self, primitives: &[Primitive], shared: &SharedGeometry, ray: &Ray) -> bool {
+        use crate::geometry::lanes::Lane;
+        use crate::geometry::lanes::avx::F64x4Avx;
+        use crate::geometry::shapes::line_passes_wide_of;
+        let (origin, direction) = (ray.origin, ray.direction);
+        // SAFETY (every `load` below): the function runs only where the
+        // CPU has AVX2 and FMA.
+        let zero = unsafe { F64x4Avx::load([0.0; LANES]) };
+        let a_scalar = direction.length_squared();
+        let a = zero.constant(a_scalar);
+        let (ox, oy, oz) = (
+            zero.constant(origin.x),
+            zero.constant(origin.y),
+            zero.constant(origin.z),
+        );
+        let (dx, dy, dz) = (
+            zero.constant(direction.x),
+            zero.constant(direction.y),
+            zero.constant(direction.z),
+        );
+        for quad in &self.sphere_quads {
+            let (fx, fy, fz) = unsafe {
+                (
+                    ox - F64x4Avx::load(quad.center_x),
+                    oy - F64x4Avx::load(quad.center_y),
+                    oz - F64x4Avx::load(quad.center_z),
+                )
+            };
+            let radius_squared = unsafe { F64x4Avx::load(quad.radius_squared) };
+            let f_squared = fx * fx + fy * fy + fz * fz;
+            let c = f_squared - radius_squared;
+            let h = fx * dx + fy * dy + fz * dz;
+            let missed = F64x4Avx::both(c.greater_than(zero), h.greater_than(zero))
+                .or(line_passes_wide_of(radius_squared, f_squared, a, h))
+                .bits();
+            let open = quad.lanes & !missed;
+            if open == 0 {
+                continue;
+            }
+            let (fx, fy, fz, c, h) = (
+                fx.to_array(),
+                fy.to_array(),
+                fz.to_array(),
+                c.to_array(),
+                h.to_array(),
+            );
+            for lane in 0..LANES {
+                if open & (1 << lane) == 0 {
+                    continue;
+                }
+                let sphere = &self.spheres[quad.first + lane].sphere;
+                let f = DVec3::new(fx[lane], fy[lane], fz[lane]);
+                if sphere
+                    .precise_hit_distance(f, c[lane], a_scalar, h[lane], ray)
+                    .is_some()
+                {
+                    return true;
+                }
+            }
+        }
+        let t_max = zero.constant(ray.t_max);
+        for quad in &self.plane_quads {
+            let (nx, ny, nz) = unsafe {
+                (
+                    F64x4Avx::load(quad.normal_x),
+                    F64x4Avx::load(quad.normal_y),
+                    F64x4Avx::load(quad.normal_z),
+                )
+            };
+            let (px, py, pz) = unsafe {
+                (
+                    F64x4Avx::load(quad.point_x),
+                    F64x4Avx::load(quad.point_y),
+                    F64x4Avx::load(quad.point_z),
+                )
+            };
+            // `normal.dot(point - origin)` and `normal.dot(direction)`.
+            let origin_term = nx * (px - ox) + ny * (py - oy) + nz * (pz - oz);
+            let denominator = nx * dx + ny * dy + nz * dz;
+            let t = origin_term / denominator;
+            // `plane_hit_parameter_with`'s range; a zero denominator gives
+            // an infinite or NaN quotient, which the range rejects as that
+            // function's own check does.
+            let accepted = F64x4Avx::both(t.greater_than(zero), t_max.greater_than(t)).bits();
+            if accepted & quad.lanes != 0 {
                 return true;
             }
         }
@@ -729,6 +957,120 @@ mod tests {
             }
         }
         assert_eq!(compared, 4 * 2 * 500 * PACKET_RAYS);
+    }
+
+    /// A room of planes and spheres large enough for the occlusion test in
+    /// lanes (two quads of each, the last one part full).
+    fn room_placed(scale: f64, shift: DVec3) -> Vec<Primitive> {
+        let place = |p: DVec3| p * scale + shift;
+        let mut primitives = Vec::new();
+        for (point, normal) in [
+            (DVec3::ZERO, DVec3::Y),
+            (DVec3::new(0.0, 5.0, 0.0), -DVec3::Y),
+            (DVec3::new(0.0, 0.0, -6.0), DVec3::Z),
+            (DVec3::new(-4.0, 0.0, 0.0), DVec3::X),
+            (DVec3::new(4.0, 0.0, 0.0), -DVec3::X),
+            (DVec3::new(0.0, 0.0, 8.0), DVec3::new(0.48, 0.6, -0.64)),
+        ] {
+            let index = primitives.len() as u32;
+            primitives.push(single(
+                Shape::Plane(Plane::new(place(point), normal)),
+                None,
+                index,
+            ));
+        }
+        for (center, radius) in [
+            (DVec3::new(-1.5, 1.0, -2.5), 1.0),
+            (DVec3::new(1.6, 0.8, -1.5), 0.8),
+            (DVec3::new(0.2, 0.6, 0.4), 0.6),
+            (DVec3::new(0.2, 0.6, 0.4), 0.6),
+            (DVec3::new(-2.0, 3.5, 1.0), 0.5),
+        ] {
+            let sphere = Sphere {
+                center: place(center),
+                radius: radius * scale,
+            };
+            let index = primitives.len() as u32;
+            primitives.push(single(Shape::Sphere(sphere), None, index));
+        }
+        primitives
+    }
+
+    #[test]
+    fn occlusion_in_lanes_answers_as_one_primitive_after_another() {
+        let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x2545_f491_4f6c_dd1du64);
+        let shared = SharedGeometry::default();
+        let (mut compared, mut occluded) = (0, 0);
+        for (scale, shift) in [
+            (1.0, DVec3::ZERO),
+            (1e-6, DVec3::new(3e-6, -1e-6, 2e-6)),
+            (1e6, DVec3::new(-2e6, 5e5, 1e6)),
+            (1e-3, DVec3::new(1e3, 1e3, -1e3)),
+        ] {
+            let primitives = room_placed(scale, shift);
+            let scan = LinearScan::build(&primitives, &shared);
+            assert!(scan.occlusion_in_lanes_pays());
+            let spheres: Vec<Sphere> = scan.spheres.iter().map(|scanned| scanned.sphere).collect();
+            for _ in 0..4000 {
+                let origin =
+                    DVec3::new(uniform() * 3.9, uniform() * 2.5 + 2.5, uniform() * 5.0) * scale + shift;
+                // Towards a random point, a point on the tilted plane
+                // (where its parameter and the limit nearly tie), or grazing a
+                // sphere's rim (just inside or outside it), as far as the
+                // target or a little beyond.
+                let sphere = spheres[(uniform().abs() * 4.99) as usize];
+                let choice = uniform();
+                let target = if choice > 0.3 {
+                    DVec3::new(uniform() * 4.0, uniform() * 2.5 + 2.5, uniform() * 6.0) * scale + shift
+                } else if choice > -0.3 {
+                    let normal = DVec3::new(0.48, 0.6, -0.64);
+                    let along = normal.cross(DVec3::Y).normalize();
+                    let across = normal.cross(along);
+                    let on_tilted =
+                        DVec3::new(0.0, 0.0, 8.0) + along * (uniform() * 4.0) + across * (uniform() * 2.0);
+                    on_tilted * scale + shift
+                } else {
+                    let across = (sphere.center - origin)
+                        .cross(DVec3::new(uniform(), uniform(), uniform()))
+                        .normalize_or(DVec3::X);
+                    sphere.center + across * sphere.radius * (1.0 + uniform() * 1e-9)
+                };
+                let mut ray = Ray::new(origin, (target - origin).normalize_or(DVec3::Y));
+                let tilted = &scan.planes[5];
+                let tilted_at = plane_hit_parameter(&ray, tilted.point, tilted.normal);
+                let rim_at = sphere.nearest_hit_distance(&ray);
+                if choice <= -0.3
+                    && let Some(t) = rim_at.filter(|_| uniform() > 0.0)
+                {
+                    // The same for the grazed sphere.
+                    ray.t_max = if uniform() > 0.0 { t } else { t.next_up() };
+                } else if choice > 0.3 || choice <= -0.3 {
+                    if uniform() > -0.5 {
+                        ray.t_max =
+                            (target - origin).length() * (1.0 + f64::from(u8::from(uniform() > 0.0)) * 1e-3);
+                    }
+                } else if let Some(t) = tilted_at {
+                    // The limit at the plane's parameter, or one step past
+                    // it: the plane blocks only in the second case, and
+                    // any other rounding of its test gets some wrong.
+                    ray.t_max = if uniform() > 0.0 { t } else { t.next_up() };
+                }
+                let one_by_one = scan.occluded_one_by_one(&primitives, &shared, &ray);
+                assert_eq!(
+                    scan.occluded(&primitives, &shared, &ray),
+                    one_by_one,
+                    "scale {scale}, {ray:?}"
+                );
+                compared += 1;
+                occluded += usize::from(one_by_one);
+            }
+        }
+        assert_eq!(compared, 4 * 4000);
+        // Both answers are common, so neither is answered by default.
+        assert!(
+            occluded > compared / 10 && occluded < compared * 9 / 10,
+            "{occluded} of {compared}"
+        );
     }
 
     fn bundle_answers_at(scale: f64, shift: DVec3) -> Vec<(bool, usize, u32)> {

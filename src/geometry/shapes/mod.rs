@@ -16,6 +16,7 @@ pub use disc::Disc;
 pub use hyperboloid::HyperboloidSurface;
 pub use plane::Plane;
 pub use rectangle::Rectangle;
+pub(crate) use sphere::line_passes_wide_of;
 pub use sphere::{Sphere, SphereOriginTerms};
 
 use crate::geometry::ray::{Ray, SurfacePoint};

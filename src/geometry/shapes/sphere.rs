@@ -72,12 +72,7 @@ impl Sphere {
     /// `|origin - center|^2`. Where it does, the precise test answers None.
     #[inline(always)]
     pub(crate) fn line_passes_wide<T: Lane>(&self, f_squared: f64, a: T, h: T) -> T::Mask {
-        let scaled_distance = a * a.constant(f_squared);
-        (scaled_distance - h * h).greater_than(
-            a * a.constant(self.radius * self.radius)
-                + a.constant(WIDE_MISS_ALLOWANCE) * scaled_distance
-                + a.constant(f64::MIN_POSITIVE),
-        )
+        line_passes_wide_of(a.constant(self.radius * self.radius), a.constant(f_squared), a, h)
     }
 
     /// The test's precise part, from the origin's terms `f` and `c`, `a =
@@ -116,6 +111,19 @@ pub struct SphereOriginTerms {
     /// `f.f`.
     pub(crate) f_squared: f64,
     pub(crate) c: f64,
+}
+
+/// [`Sphere::line_passes_wide`] with the sphere's `radius_squared` and
+/// `f_squared` in lanes too (several spheres against one ray): the same
+/// operations in every lane.
+#[inline(always)]
+pub(crate) fn line_passes_wide_of<T: Lane>(radius_squared: T, f_squared: T, a: T, h: T) -> T::Mask {
+    let scaled_distance = a * f_squared;
+    (scaled_distance - h * h).greater_than(
+        a * radius_squared
+            + a.constant(WIDE_MISS_ALLOWANCE) * scaled_distance
+            + a.constant(f64::MIN_POSITIVE),
+    )
 }
 
 /// The relative rounding allowance of the sphere test's wide-miss check:
