@@ -722,25 +722,15 @@ impl LinearScan {
             if open == 0 {
                 continue;
             }
-            let (fx, fy, fz, c, h) = (
-                fx.to_array(),
-                fy.to_array(),
-                fz.to_array(),
-                c.to_array(),
-                h.to_array(),
-            );
-            for lane in 0..LANES {
-                if open & (1 << lane) == 0 {
-                    continue;
-                }
-                let sphere = &self.spheres[quad.first + lane].sphere;
-                let f = DVec3::new(fx[lane], fy[lane], fz[lane]);
-                if sphere
-                    .precise_hit_distance(f, c[lane], a_scalar, h[lane], ray)
-                    .is_some()
-                {
-                    return true;
-                }
+            let terms = OpenSphereLanes {
+                f: [fx.to_array(), fy.to_array(), fz.to_array()],
+                c: c.to_array(),
+                h: h.to_array(),
+                a: a_scalar,
+                open,
+            };
+            if self.open_sphere_lanes_hit(quad, &terms, ray) {
+                return true;
             }
         }
         let t_max = zero.constant(ray.t_max);
@@ -778,6 +768,37 @@ impl LinearScan {
         }
         false
     }
+
+    /// The precise test of the lanes of `quad` that `terms.open` marks, on
+    /// the numbers the lanes computed. Out of line, so that the lanes'
+    /// loop keeps its registers.
+    #[inline(never)]
+    fn open_sphere_lanes_hit(&self, quad: &SphereQuad, terms: &OpenSphereLanes, ray: &Ray) -> bool {
+        for lane in 0..LANES {
+            if terms.open & (1 << lane) == 0 {
+                continue;
+            }
+            let sphere = &self.spheres[quad.first + lane].sphere;
+            let f = DVec3::new(terms.f[0][lane], terms.f[1][lane], terms.f[2][lane]);
+            if sphere
+                .precise_hit_distance(f, terms.c[lane], terms.a, terms.h[lane], ray)
+                .is_some()
+            {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// What [`LinearScan::open_sphere_lanes_hit`] needs from the lanes: per
+/// lane `f`, `c` and `h`, the ray's `a`, and the lanes to test.
+struct OpenSphereLanes {
+    f: [[f64; LANES]; 3],
+    c: [f64; LANES],
+    h: [f64; LANES],
+    a: f64,
+    open: u32,
 }
 
 #[cfg(test)]
