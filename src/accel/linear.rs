@@ -224,6 +224,38 @@ fn keep_nearer(nearest: &mut Nearest, t: f64, part: u32, index: u32) {
     }
 }
 
+/// The precise test of `scanned` for each lane of a camera packet that
+/// `missed` leaves open (on the numbers the lanes computed), each hit
+/// kept as the lane's nearest and limit. Out of line, so that the lanes'
+/// loop keeps its registers.
+#[inline(never)]
+fn keep_precise_sphere_hits(
+    scanned: &ScannedSphere,
+    terms: SphereOriginTerms,
+    a_per_lane: &[f64; PACKET_RAYS],
+    h_per_lane: &[f64; PACKET_RAYS],
+    missed: u32,
+    limited: &mut [Ray; PACKET_RAYS],
+    nearest: &mut [Nearest; PACKET_RAYS],
+) {
+    for lane in 0..PACKET_RAYS {
+        if missed & (1 << lane) != 0 {
+            continue;
+        }
+        let hit = scanned.sphere.precise_hit_distance(
+            terms.f,
+            terms.c,
+            a_per_lane[lane],
+            h_per_lane[lane],
+            &limited[lane],
+        );
+        if let Some(t) = hit {
+            limited[lane].t_max = t;
+            nearest[lane] = Some((t, SURFACE_PART, scanned.index));
+        }
+    }
+}
+
 /// The ray limited to hits no farther than `nearest` (just above its `t`,
 /// so that an equal hit is seen and the tie decided by order).
 #[inline(always)]
@@ -463,23 +495,15 @@ impl LinearScan {
             if missed == EVERY_LANE {
                 continue;
             }
-            let h_per_lane = h.to_array();
-            for lane in 0..PACKET_RAYS {
-                if missed & (1 << lane) != 0 {
-                    continue;
-                }
-                let hit = sphere.precise_hit_distance(
-                    terms.f,
-                    terms.c,
-                    a_per_lane[lane],
-                    h_per_lane[lane],
-                    &limited[lane],
-                );
-                if let Some(t) = hit {
-                    limited[lane].t_max = t;
-                    nearest[lane] = Some((t, SURFACE_PART, scanned.index));
-                }
-            }
+            keep_precise_sphere_hits(
+                scanned,
+                terms,
+                &a_per_lane,
+                &h.to_array(),
+                missed,
+                &mut limited,
+                &mut nearest,
+            );
         }
         if !self.planes.is_empty() {
             // The planes in the lanes too: each lane's nearest hit (t and
