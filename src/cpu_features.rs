@@ -4,8 +4,9 @@
 //! tile job lands on), so code that has a faster form for newer CPUs asks
 //! here at run time: the pixel loop (`render::cpu`), the vector lanes of
 //! soft-shadow disc points (`geometry::lanes`), the linear scan's camera
-//! rays four at a time (`accel::linear`) and the traversal of a triangle
-//! mesh (`accel::mesh`). Both forms give the same bits.
+//! rays four at a time and its shadow rays against four primitives at a
+//! time (`accel::linear`), and the traversal of a triangle mesh
+//! (`accel::mesh`). Both forms give the same bits.
 //!
 //! `RTX_BASELINE_CPU=1` in the environment makes every such choice take the
 //! baseline form on any CPU (to compare the two; docs/performance.md).

@@ -11,7 +11,10 @@
 //!
 //! Camera rays, which all leave the eye, can be tested four at a time
 //! ([`LinearScan::intersect_from_one_origin`]): each sphere's and plane's
-//! origin terms once for the four, the rest in AVX2 lanes.
+//! origin terms once for the four, the rest in AVX2 lanes. A shadow ray
+//! goes the other way round where the scan has more than four spheres and
+//! planes: one ray against four of them per lane operation
+//! ([`LinearScan::occluded`]).
 //!
 //! The lists change the order of the tests, never the answer: of equal
 //! nearest hits the primitive first in the world's order wins, as if every
