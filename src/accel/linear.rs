@@ -648,7 +648,7 @@ impl LinearScan {
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`. Where
     /// the CPU has AVX2, the ray meets four spheres, then four planes, at
-    /// a time ([`LinearScan::occluded_avx2`]); the answer is the same.
+    /// a time (`LinearScan::occluded_avx2`); the answer is the same.
     #[inline(always)]
     pub fn occluded(&self, primitives: &[Primitive], shared: &SharedGeometry, ray: &Ray) -> bool {
         #[cfg(target_arch = "x86_64")]
