@@ -303,6 +303,10 @@ impl LinearScan {
                 }
             }
         }
+        if !scan.occlusion_in_lanes_pays() {
+            // A scan whose shadow rays never take the lanes holds no quads.
+            return scan;
+        }
         scan.sphere_quads = (0..scan.spheres.len())
             .step_by(LANES)
             .map(|first| {

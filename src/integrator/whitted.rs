@@ -217,7 +217,6 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
     counts: &mut RayCounts,
     observer: &mut O,
 ) -> Color {
-    scratch.shadow_variance = Color::ZERO;
     scratch.shadow_hints.resize(world.lights.len(), None);
     let pending = &mut scratch.pending;
     pending.clear();
