@@ -418,3 +418,71 @@ fn light_on_a_cap_inside_its_rim_gets_a_warning() {
         loaded.warnings
     );
 }
+
+/// The camera ray meets a mirror plane at (0, 1, 0) that sends it straight
+/// down onto a grey floor at the origin, lit by a point light at (1, 2, 3)
+/// in front of the mirror: `mirror` is the mirror's material, `mode` the
+/// render's flags.
+fn floor_in_a_mirror(mirror: &str, mode: &str) -> (Color, rtx::integrator::RayCounts) {
+    let text = format!(
+        r#"(
+        camera: (eye: (0, 1, 5), look_at: (0, 1, 0), up: (0.3, 0.2, 1), fov: 0.001, width: 1, height: 1),
+        render: (mode: [{mode}], ambient: (0.1, 0.1, 0.1)),
+        materials: {{
+            "floor": (diffuse: (0.5, 0.5, 0.5), ambient: (0, 0, 0), specular: (0, 0, 0)),
+            "mirror": {mirror},
+        }},
+        lights: [Point(position: (1, 2, 3), radius: 0)],
+        objects: [
+            Plane(material: "floor"),
+            Plane(point: (0, 1, 0), normal: (0, -1, 1), material: "mirror"),
+        ],
+    )"#
+    );
+    let (image, stats) = render_with_threads(&load(&text), 1);
+    (image.pixel(0, 0), stats.counts)
+}
+
+#[test]
+fn black_materials_cast_no_shadow_rays() {
+    // The floor's term, the pixel's whole colour through a perfect mirror:
+    // diffuse 0.5 times n.l = 2 / sqrt(14).
+    let floor = 0.5 * 2.0 / 14f64.sqrt();
+    let reflector =
+        |colors: &str| format!("({colors}, reflectivity: 1, perfect_mirror: true, reflection_falloff: 0)");
+    let black = reflector("ambient: (0, 0, 0), diffuse: (0, 0, 0), specular: (0, 0, 0)");
+    let highlight_only = reflector("ambient: (0, 0, 0), diffuse: (0, 0, 0), specular: (0.5, 0.5, 0.5)");
+    // Black, and a highlight without FullPhong: only the floor's shadow ray.
+    for (mirror, mode) in [
+        (black.as_str(), "FullPhong, Shadow, Reflection"),
+        (highlight_only.as_str(), "Shadow, Reflection"),
+    ] {
+        let (color, counts) = floor_in_a_mirror(mirror, mode);
+        assert_eq!(
+            (counts.camera, counts.reflection, counts.shadow),
+            (1, 1, 1),
+            "{mirror} {mode}"
+        );
+        assert_close(color.x, floor, 1e-12, "the floor seen in the mirror");
+    }
+    // Any colour that light shades (ambient, diffuse, or a highlight under
+    // FullPhong) takes its own shadow ray at the mirror too.
+    for (mirror, mode) in [
+        (highlight_only.as_str(), "FullPhong, Shadow, Reflection"),
+        (
+            &*reflector("ambient: (0, 0, 0), diffuse: (0.2, 0.2, 0.2), specular: (0, 0, 0)"),
+            "Shadow, Reflection",
+        ),
+        (
+            &*reflector("ambient: (0.2, 0.2, 0.2), diffuse: (0, 0, 0), specular: (0, 0, 0)"),
+            "Shadow, Reflection",
+        ),
+    ] {
+        let (_, counts) = floor_in_a_mirror(mirror, mode);
+        assert_eq!(
+            (counts.camera, counts.reflection, counts.shadow),
+            (1, 1, 2),
+            "{mirror} {mode}"
+        );
+    }
+}

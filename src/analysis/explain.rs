@@ -243,6 +243,7 @@ impl TraceObserver for Recorder<'_> {
             LightOutcome::AtTheLight => ("at the light", None, 0),
             LightOutcome::OutsideCone => ("outside the cone", None, 0),
             LightOutcome::NotShadowTested => ("shadows off", Some(1.0), 0),
+            LightOutcome::NoDirectResponse => ("material reflects no direct light", None, 0),
             LightOutcome::Tested { fraction, rays_cast } => (
                 if fraction == 0.0 {
                     "shadowed"

@@ -65,6 +65,10 @@ pub enum LightOutcome {
     NotShadowTested,
     /// `fraction` of the light is seen, from `rays_cast` shadow rays.
     Tested { fraction: f64, rays_cast: u32 },
+    /// The material reflects no direct light (black ambient, diffuse and,
+    /// with `FullPhong`, specular colours): the term is zero whatever the
+    /// light's visibility, so no shadow ray is cast.
+    NoDirectResponse,
 }
 
 /// What `rtx explain` learns from the tracer: each event in the order the
@@ -439,32 +443,32 @@ fn shade_direct<O: TraceObserver>(
     if O::ACTIVE {
         observer.ambient_term(color);
     }
+    let reflects_direct_light = material.reflects_direct_light(settings.mode.full_phong);
     for (light_index, light) in world.lights.iter().enumerate() {
-        let to_light = light.position - point.position;
-        // One decision for "is the light above this side of the surface",
-        // shared with the shadow ray's origin offset.
-        if point.side_towards(to_light) != side {
+        let (light_direction, emission) = match light_towards_side(point, side, light) {
+            Ok(seen) => seen,
+            Err(outcome) => {
+                if O::ACTIVE {
+                    observer.light_term(light_index, outcome, Color::ZERO);
+                }
+                continue;
+            }
+        };
+        if !reflects_direct_light {
+            // The term is zero (a black material's response is zero, and
+            // so is any visibility times it): no shadow ray. The random
+            // dimension a soft-shadow estimate would have taken is passed
+            // over, so the estimates after this one draw the numbers they
+            // always drew, and the image is the one the rays would give.
+            if settings.mode.shadow && settings.sampling.soft_shadow_rays.is_some() {
+                *sampler.next_dimension += 1;
+            }
             if O::ACTIVE {
-                observer.light_term(light_index, LightOutcome::BelowHorizon, Color::ZERO);
+                observer.light_term(light_index, LightOutcome::NoDirectResponse, Color::ZERO);
             }
             continue;
         }
-        let distance = to_light.length();
-        if distance == 0.0 {
-            if O::ACTIVE {
-                observer.light_term(light_index, LightOutcome::AtTheLight, Color::ZERO);
-            }
-            continue;
-        }
-        let light_direction = to_light / distance;
         let cos_light = normal.dot(light_direction).max(0.0);
-        let emission = light.emission_factor(-light_direction);
-        if emission == 0.0 {
-            if O::ACTIVE {
-                observer.light_term(light_index, LightOutcome::OutsideCone, Color::ZERO);
-            }
-            continue;
-        }
         let mut response = material.diffuse * cos_light;
         if settings.mode.full_phong && material.specular != Color::ZERO {
             let mirrored = normal * (2.0 * cos_light) - light_direction;
@@ -522,6 +526,32 @@ fn shade_direct<O: TraceObserver>(
         sampler.variance += contribution * contribution * visibility.variance();
     }
     color
+}
+
+/// The unit direction to `light` and its emission factor that way, when
+/// the light is above the `side` of `point` (the decision the shadow ray's
+/// origin offset shares), apart from it, and emits towards it; otherwise
+/// why not.
+#[inline(always)]
+fn light_towards_side(
+    point: &SurfacePoint,
+    side: DVec3,
+    light: &Light,
+) -> Result<(DVec3, f64), LightOutcome> {
+    let to_light = light.position - point.position;
+    if point.side_towards(to_light) != side {
+        return Err(LightOutcome::BelowHorizon);
+    }
+    let distance = to_light.length();
+    if distance == 0.0 {
+        return Err(LightOutcome::AtTheLight);
+    }
+    let light_direction = to_light / distance;
+    let emission = light.emission_factor(-light_direction);
+    if emission == 0.0 {
+        return Err(LightOutcome::OutsideCone);
+    }
+    Ok((light_direction, emission))
 }
 
 /// Hands out one random dimension per light visibility estimate, and

@@ -84,6 +84,16 @@ impl Material {
         }
     }
 
+    /// Whether light sources shade the material at all: its ambient or
+    /// diffuse colour, or (with `FullPhong`, `full_phong`) its specular
+    /// colour, is not black. A black one (a clear dielectric or a mirror
+    /// made only of its reflections) needs no shadow rays.
+    pub fn reflects_direct_light(&self, full_phong: bool) -> bool {
+        self.ambient != Color::ZERO
+            || self.diffuse != Color::ZERO
+            || (full_phong && self.specular != Color::ZERO)
+    }
+
     pub fn is_dielectric(&self) -> bool {
         self.refractive_index.is_some()
     }
