@@ -32,6 +32,8 @@ pub trait Lane:
     fn constant(self, value: f64) -> Self;
     /// `|x|` per lane.
     fn abs(self) -> Self;
+    /// The square root per lane, correctly rounded (as `f64::sqrt`).
+    fn sqrt(self) -> Self;
     /// Per lane, `self > other` (false where either is NaN).
     fn greater_than(self, other: Self) -> Self::Mask;
     /// Per lane, `self == other` (false where either is NaN).
@@ -53,6 +55,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn abs(self) -> f64 {
         f64::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
     }
 
     #[inline(always)]
@@ -86,7 +92,7 @@ pub mod avx {
         __m256d, _CMP_EQ_OQ, _CMP_GT_OQ, _mm256_add_epi64, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd,
         _mm256_blendv_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_div_pd,
         _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd,
-        _mm256_storeu_pd, _mm256_sub_pd,
+        _mm256_sqrt_pd, _mm256_storeu_pd, _mm256_sub_pd,
     };
     use std::ops::{Add, Div, Mul, Sub};
 
@@ -193,6 +199,10 @@ pub mod avx {
         fn abs(self) -> F64x4Avx {
             F64x4Avx(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
         }
+        #[inline(always)]
+        fn sqrt(self) -> F64x4Avx {
+            F64x4Avx(unsafe { _mm256_sqrt_pd(self.0) })
+        }
 
         #[inline(always)]
         fn greater_than(self, other: F64x4Avx) -> MaskAvx {
@@ -232,6 +242,8 @@ mod tests {
             numbers(a * b),
             numbers(a / b),
             numbers(a.abs()),
+            numbers(a.abs().sqrt()),
+            numbers(b.sqrt()),
             numbers(T::select(a.greater_than(b), a, b)),
             numbers(T::select(a.equal(a.constant(0.0)), a, b)),
             numbers(T::select(
@@ -248,6 +260,8 @@ mod tests {
                 x * y,
                 x / y,
                 x.abs(),
+                x.abs().sqrt(),
+                y.sqrt(),
                 f64::select(x.greater_than(y), x, y),
                 f64::select(x.equal(0.0), x, y),
                 f64::select(f64::both(x > y, y > 1.0), x, y),

@@ -535,14 +535,43 @@ struct CameraSample {
     ray: Ray,
 }
 
+/// The film position of the sample of pixel `(x, y)` (from `key`) at
+/// `offset` inside it.
+#[inline(always)]
+fn film_position(key: &SampleKey, offset: glam::DVec2) -> (f64, f64) {
+    (f64::from(key.x()) + offset.x, f64::from(key.y()) + offset.y)
+}
+
 /// The camera sample of pixel `(x, y)` (from `key`) at `offset` inside it.
 #[inline(always)]
 fn camera_sample(settings: &RenderSettings, key: &SampleKey, offset: glam::DVec2) -> CameraSample {
-    let film = (f64::from(key.x()) + offset.x, f64::from(key.y()) + offset.y);
+    let film = film_position(key, offset);
     CameraSample {
         film,
         ray: settings.camera.primary_ray(film.0, film.1),
     }
+}
+
+/// [`camera_sample`] of [`PACKET_RAYS`] samples, their directions
+/// computed side by side: the same samples, bit for bit.
+#[inline(always)]
+fn camera_samples_side_by_side(
+    settings: &RenderSettings,
+    keys: &[SampleKey; PACKET_RAYS],
+    offsets: &[glam::DVec2; PACKET_RAYS],
+) -> [CameraSample; PACKET_RAYS] {
+    let camera = &settings.camera;
+    let mut film = [(0.0, 0.0); PACKET_RAYS];
+    for lane in 0..PACKET_RAYS {
+        film[lane] = film_position(&keys[lane], offsets[lane]);
+    }
+    let directions = camera.directions_through(&film);
+    let mut samples = [CameraSample::default(); PACKET_RAYS];
+    for lane in 0..PACKET_RAYS {
+        samples[lane].film = film[lane];
+        samples[lane].ray = Ray::new(camera.eye, directions[lane]);
+    }
+    samples
 }
 
 /// The colour a camera sample's ray brings back (its first hit already
@@ -604,11 +633,13 @@ trait PixelSamples {
     fn take_color(&mut self, number: u32, color: Color);
 }
 
-/// Samples `0 .. count` of `samples`, in that order. Where the world
-/// intersects rays side by side (the linear scan), the camera rays of
-/// [`PACKET_RAYS`] consecutive samples are intersected together first;
-/// the colours are the same bits either way, since the tracer then starts
-/// from the hit the lone test would have found.
+/// Samples `0 .. count` of `samples`, in that order. The camera rays of
+/// [`PACKET_RAYS`] consecutive samples are made together (their
+/// directions side by side, [`crate::camera::Camera::directions_through`]),
+/// and where the world intersects rays side by side (the linear scan),
+/// intersected together too. The colours are the same bits either way:
+/// the rays are, and the tracer then starts from the hit the lone test
+/// would have found. The last samples (fewer than four) go one by one.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn trace_pixel_samples<O: TraceObserver>(
@@ -622,35 +653,39 @@ fn trace_pixel_samples<O: TraceObserver>(
     observer: &mut O,
 ) {
     let mut next = 0;
-    if world.intersects_side_by_side() {
-        while count - next >= PACKET_RAYS as u32 {
-            let mut keys = [SampleKey::default(); PACKET_RAYS];
-            let mut camera_samples = [CameraSample::default(); PACKET_RAYS];
+    while count - next >= PACKET_RAYS as u32 {
+        let mut keys = [SampleKey::default(); PACKET_RAYS];
+        let mut offsets = [glam::DVec2::ZERO; PACKET_RAYS];
+        for lane in 0..PACKET_RAYS {
+            (keys[lane], offsets[lane]) = samples.key_and_offset(next + lane as u32);
+        }
+        let camera_samples = camera_samples_side_by_side(settings, &keys, &offsets);
+        let first_hits = if world.intersects_side_by_side() {
             let mut rays = [Ray::default(); PACKET_RAYS];
             for lane in 0..PACKET_RAYS {
-                let (key, offset) = samples.key_and_offset(next + lane as u32);
-                keys[lane] = key;
-                camera_samples[lane] = camera_sample(settings, &key, offset);
                 rays[lane] = camera_samples[lane].ray;
             }
-            let Some(first_hits) = world.nearest_from_one_origin(&rays) else {
-                break;
-            };
-            for lane in 0..PACKET_RAYS {
-                let color = trace_camera_sample(
-                    world,
-                    settings,
-                    &keys[lane],
-                    &camera_samples[lane],
-                    Some(first_hits[lane]),
-                    spacing,
-                    scratch,
-                    stats,
-                    observer,
-                );
-                samples.take_color(next, color);
-                next += 1;
-            }
+            world.nearest_from_one_origin(&rays)
+        } else {
+            None
+        };
+        for lane in 0..PACKET_RAYS {
+            let color = trace_camera_sample(
+                world,
+                settings,
+                &keys[lane],
+                &camera_samples[lane],
+                match &first_hits {
+                    Some(hits) => Some(hits[lane]),
+                    None => None,
+                },
+                spacing,
+                scratch,
+                stats,
+                observer,
+            );
+            samples.take_color(next, color);
+            next += 1;
         }
     }
     for number in next..count {
