@@ -1,4 +1,11 @@
 //! Pinhole camera: eye, look-at point, up vector and vertical field of view.
+//!
+//! Every camera ray comes from one formula, [`Camera::primary_ray`]'s,
+//! written over [`Lane`] so that a pixel's samples can make their
+//! directions four at a time in AVX2 registers
+//! ([`Camera::directions_through`]): a camera direction costs a division
+//! and a square root on the critical path of every sample, and four of
+//! each take one instruction. The lanes give the lone ray's bits.
 
 use glam::DVec3;
 

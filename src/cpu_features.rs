@@ -3,7 +3,8 @@
 //! The default build targets baseline x86-64 (it must run on any node a
 //! tile job lands on), so code that has a faster form for newer CPUs asks
 //! here at run time: the pixel loop (`render::cpu`), the vector lanes of
-//! soft-shadow disc points (`geometry::lanes`), the linear scan's camera
+//! soft-shadow disc points (`geometry::lanes`) and of the camera's ray
+//! directions (`camera`), the linear scan's camera
 //! rays four at a time and its shadow rays against four primitives at a
 //! time (`accel::linear`), and the traversal of a triangle mesh
 //! (`accel::mesh`). Both forms give the same bits.

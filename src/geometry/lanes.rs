@@ -1,8 +1,9 @@
 //! Numbers side by side: code written once over [`Lane`] runs on one `f64`
 //! or on four at a time.
 //!
-//! The linear scan tests a pixel's camera rays, which leave one point,
-//! four at a time in these lanes (`accel::linear`). And a soft shadow
+//! The camera makes a pixel's ray directions four at a time in these
+//! lanes (`camera`), and the linear scan tests those rays, which leave
+//! one point, four at a time (`accel::linear`). And a soft shadow
 //! makes tens of disc points, each the same short chain of
 //! arithmetic (a division, two polynomials, selects); written over
 //! [`Lane`], the chain runs on one point as `f64`, or on four points per

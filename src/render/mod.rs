@@ -670,15 +670,19 @@ fn trace_pixel_samples<O: TraceObserver>(
             None
         };
         for lane in 0..PACKET_RAYS {
+            // A match, not `Option::map`: a closure the optimiser left out
+            // of line would be outside the CPU-specific pixel loop.
+            #[allow(clippy::manual_map)]
+            let known_first_hit = match &first_hits {
+                Some(hits) => Some(hits[lane]),
+                None => None,
+            };
             let color = trace_camera_sample(
                 world,
                 settings,
                 &keys[lane],
                 &camera_samples[lane],
-                match &first_hits {
-                    Some(hits) => Some(hits[lane]),
-                    None => None,
-                },
+                known_first_hit,
                 spacing,
                 scratch,
                 stats,
