@@ -73,11 +73,11 @@ impl Camera {
     #[inline]
     unsafe fn directions_through_avx2(&self, film: &[(f64, f64); LANES]) -> [DVec3; LANES] {
         use crate::geometry::lanes::avx::F64x4Avx;
-        // SAFETY: the caller checked the CPU.
         let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
         for lane in 0..LANES {
             (x[lane], y[lane]) = film[lane];
         }
+        // SAFETY: the caller checked the CPU.
         let [dx, dy, dz] = unsafe { self.direction_through(F64x4Avx::load(x), F64x4Avx::load(y)) };
         let (dx, dy, dz) = (dx.to_array(), dy.to_array(), dz.to_array());
         let mut directions = [DVec3::ZERO; LANES];
