@@ -25,7 +25,7 @@ use glam::DVec3;
 use super::SharedGeometry;
 use super::primitive::{Primitive, PrimitiveShape, SURFACE_PART};
 use crate::geometry::bounds::{BoundingSphere, SegmentsAgainstPlane, segments_towards_ball_against_plane};
-use crate::geometry::lanes::LANES;
+use crate::geometry::lanes::{LANES, VectorLanes};
 use crate::geometry::ray::Ray;
 use crate::geometry::shapes::{
     Shape, Sphere, SphereOriginTerms, plane_hit_parameter, plane_hit_parameter_with, plane_origin_term,
@@ -80,6 +80,9 @@ pub struct LinearScan {
     sphere_quads: Vec<SphereQuad>,
     /// `planes`, four to an entry.
     plane_quads: Vec<PlaneQuad>,
+    /// Whether a camera packet's test pays: every entry of `others` is a
+    /// capped hyperboloid (which has a test in lanes).
+    others_side_by_side: bool,
 }
 
 /// Four spheres of the sphere list side by side, one per lane (a last
@@ -303,6 +306,12 @@ impl LinearScan {
                 }
             }
         }
+        scan.others_side_by_side = scan.others.iter().all(|other| {
+            matches!(
+                primitives[other.index as usize].shape,
+                PrimitiveShape::CappedHyperboloid(_)
+            )
+        });
         if !scan.occlusion_in_lanes_pays() {
             // A scan whose shadow rays never take the lanes holds no quads.
             return scan;
@@ -413,20 +422,21 @@ impl LinearScan {
     }
 
     /// Whether [`LinearScan::intersect_from_one_origin`] pays: the scan
-    /// holds only spheres and planes placed in world space. (It answers
-    /// right for any scan, but measured on the capped hyperboloid, the
-    /// general test of the `others` list ran slower taken one lane at a
-    /// time there than inlined in the tracer: docs/performance.md.)
+    /// holds world-space spheres and planes and capped hyperboloids, which
+    /// all have tests in lanes. (It answers right for any scan, but other
+    /// primitives of the `others` list, taken one lane at a time there,
+    /// ran slower than inlined in the tracer: docs/performance.md.)
     #[inline(always)]
     pub fn intersects_side_by_side(&self) -> bool {
-        self.others.is_empty()
+        self.others_side_by_side
     }
 
     /// [`LinearScan::intersect`] of [`PACKET_RAYS`] rays that leave one
     /// origin (a pinhole camera's rays): the same answers, bit for bit.
     /// Where the CPU has AVX2, the four rays go through the sphere and
-    /// plane lists side by side in vector lanes (the origin's part of each
-    /// test done once for all four); elsewhere one after another.
+    /// plane lists, and the capped hyperboloids of the general list, side
+    /// by side in vector lanes (the origin's part of each test done once
+    /// for all four); elsewhere one after another.
     #[inline(always)]
     pub fn intersect_from_one_origin(
         &self,
@@ -456,7 +466,13 @@ impl LinearScan {
     /// denominator `n.d` and the parameter. Each lane then keeps its
     /// nearest hit by the scalar scan's rules (strictly nearer within a
     /// list, ties across lists to the first primitive), so every lane
-    /// ends with the scalar scan's answer for its ray.
+    /// ends with the scalar scan's answer for its ray. A capped
+    /// hyperboloid's bound is tested per lane; the lanes it leaves open
+    /// are mapped into object space together (the origin once) and meet
+    /// the surface and the caps in lanes, except where the surface's
+    /// quadratic leaves its main path (see
+    /// [`crate::geometry::shapes::HyperboloidSurface::nearest_hits_side_by_side`]):
+    /// those lanes take the scalar test.
     ///
     /// # Safety
     /// The CPU must have AVX2 and FMA.
@@ -556,10 +572,57 @@ impl LinearScan {
                 }
             }
         }
-        // The general list one ray at a time (rendering takes this path
-        // only where the list is empty: `intersects_side_by_side`).
-        for (ray, nearest) in rays.iter().zip(&mut nearest) {
-            self.keep_nearest_of_others(primitives, shared, ray, nearest);
+        // The general list: capped hyperboloids in the lanes, anything
+        // else one ray at a time (rendering asks for packets only where
+        // every entry is a capped hyperboloid: `intersects_side_by_side`).
+        let directions = VectorLanes { x: dx, y: dy, z: dz };
+        for other in &self.others {
+            let primitive = &primitives[other.index as usize];
+            // Each lane limited by its nearest hit so far, as
+            // `keep_nearest_of_others` limits it; the lanes the bound
+            // leaves open go on to the exact test.
+            let limited: [Ray; PACKET_RAYS] =
+                std::array::from_fn(|lane| limited_to(&rays[lane], nearest[lane]));
+            let mut open = 0;
+            for (lane, ray) in limited.iter().enumerate() {
+                if !other.bound_rejects(ray) {
+                    open |= 1 << lane;
+                }
+            }
+            if open == 0 {
+                continue;
+            }
+            let mut hits: [Option<(f64, u32)>; PACKET_RAYS] = [None; PACKET_RAYS];
+            if let PrimitiveShape::CappedHyperboloid(capped) = &primitive.shape {
+                let (object_origin, object_directions) = match primitive.transform(shared) {
+                    Some(transform) => (
+                        transform.point_to_object(origin),
+                        directions.transformed_by(transform.object_from_world()),
+                    ),
+                    None => (origin, directions),
+                };
+                // SAFETY: the function runs only where the CPU has AVX2 and FMA.
+                let t_max = unsafe { F64x4Avx::load(std::array::from_fn(|lane| limited[lane].t_max)) };
+                let (t, part, rerun) =
+                    capped.nearest_hits_side_by_side(object_origin, &object_directions, t_max);
+                let (t, part, rerun) = (t.to_array(), part.to_array(), rerun.bits());
+                for lane in 0..PACKET_RAYS {
+                    if rerun & (1 << lane) == 0 && t[lane] != f64::INFINITY {
+                        hits[lane] = Some((t[lane], part[lane] as u32));
+                    }
+                }
+                open &= rerun;
+            }
+            for lane in 0..PACKET_RAYS {
+                if open & (1 << lane) != 0 {
+                    hits[lane] = primitive.nearest_hit(&limited[lane], shared);
+                }
+            }
+            for lane in 0..PACKET_RAYS {
+                if let Some((t, part)) = hits[lane] {
+                    keep_nearer(&mut nearest[lane], t, part, other.index);
+                }
+            }
         }
         nearest
     }
@@ -1009,6 +1072,160 @@ mod tests {
             }
         }
         assert_eq!(compared, 4 * 2 * 500 * PACKET_RAYS);
+    }
+
+    /// A floor (below), a sphere and two capped hyperboloids (one in world space,
+    /// one scaled, turned and moved), placed by `scale` and `shift`.
+    fn hyperboloid_world_placed(scale: f64, shift: DVec3) -> (Vec<Primitive>, SharedGeometry) {
+        use crate::accel::CappedHyperboloid;
+        use crate::geometry::shapes::HyperboloidSurface;
+        let capped = |waist_radius: f64, slope: f64, y_min: f64, y_max: f64| {
+            PrimitiveShape::CappedHyperboloid(CappedHyperboloid::new(HyperboloidSurface {
+                waist_radius,
+                slope,
+                y_min,
+                y_max,
+            }))
+        };
+        let place = glam::DAffine3::from_scale_rotation_translation(
+            DVec3::splat(scale),
+            glam::DQuat::IDENTITY,
+            shift,
+        );
+        let turned = glam::DAffine3::from_scale_rotation_translation(
+            DVec3::new(0.7, 1.3, 0.9),
+            glam::DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -0.8, 0.2),
+            DVec3::new(2.0, 1.0, -1.5),
+        );
+        let shared = SharedGeometry {
+            transforms: vec![
+                Transform::new(place).expect("invertible"),
+                Transform::new(place * turned).expect("invertible"),
+            ],
+            ..SharedGeometry::default()
+        };
+        let primitives = vec![
+            single(
+                Shape::Plane(Plane::new(shift - DVec3::Y * (6.0 * scale), DVec3::Y)),
+                None,
+                0,
+            ),
+            Primitive::new(capped(0.5, 1.0, -1.0, 1.0), Some(0), (1, 1), 1, true),
+            single(
+                Shape::Sphere(Sphere {
+                    center: DVec3::new(-2.0, 1.0, 0.5) * scale + shift,
+                    radius: scale,
+                }),
+                None,
+                2,
+            ),
+            Primitive::new(capped(0.3, 2.0, -0.5, 0.8), Some(1), (3, 3), 3, true),
+        ];
+        (primitives, shared)
+    }
+
+    /// A ray from `origin` parallel to the asymptotic cone of the world's
+    /// first capped hyperboloid (slope 1), exactly: an integer direction
+    /// `(x, ±y, z)` with `x^2 + z^2 = y^2`, left unnormalised so that the
+    /// quadratic's leading coefficient is zero. Where one of them meets the
+    /// hyperboloid's surface, that one.
+    fn cone_parallel_ray(
+        scan: &LinearScan,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        origin: DVec3,
+        uniform: &mut dyn FnMut() -> f64,
+    ) -> Ray {
+        let mut candidates = Vec::new();
+        for (x, z, y) in [
+            (3.0, 4.0, 5.0),
+            (5.0, 12.0, 13.0),
+            (8.0, 15.0, 17.0),
+            (7.0, 24.0, 25.0),
+        ] {
+            for (sx, sz, sy) in [
+                (1.0, 1.0, 1.0),
+                (-1.0, 1.0, 1.0),
+                (1.0, -1.0, 1.0),
+                (-1.0, -1.0, 1.0),
+            ] {
+                for sign in [sy, -sy] {
+                    candidates.push(DVec3::new(sx * x, sign * y, sz * z));
+                    candidates.push(DVec3::new(sx * z, sign * y, sz * x));
+                }
+            }
+        }
+        let first = (uniform().abs() * candidates.len() as f64) as usize % candidates.len();
+        candidates.rotate_left(first);
+        let rays = candidates.iter().map(|&direction| Ray::new(origin, direction));
+        let meets_surface = |ray: &Ray| {
+            matches!(
+                scan.intersect(primitives, shared, ray),
+                Some((_, SURFACE_PART, 1))
+            )
+        };
+        rays.clone()
+            .find(meets_surface)
+            .unwrap_or_else(|| Ray::new(origin, candidates[0]))
+    }
+
+    /// Four camera rays side by side through capped hyperboloids (their
+    /// test in lanes) get exactly the lone scans' answers, from the tiny to
+    /// the huge: rays at random, at points of the surface and of the caps'
+    /// rims (grazing the edges between the parts), and rays parallel to
+    /// the asymptotic cone, where the quadratic's leading coefficient
+    /// vanishes and the lane asks the scalar test.
+    #[test]
+    fn capped_hyperboloids_side_by_side_get_the_lone_scans_answers() {
+        let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x5851_f42d_4c95_7f2du64);
+        let mut parts_hit = [0; 3];
+        let mut compared = 0;
+        for (scale, shift) in [
+            (1.0, DVec3::ZERO),
+            (1e-6, DVec3::new(3e-6, -1e-6, 2e-6)),
+            (1e6, DVec3::new(-2e6, 5e5, 1e6)),
+        ] {
+            let (primitives, shared) = hyperboloid_world_placed(scale, shift);
+            let scan = LinearScan::build(&primitives, &shared);
+            assert!(scan.intersects_side_by_side());
+            for _ in 0..1_000 {
+                // Above and below the hyperboloids, so that both caps are seen.
+                let origin =
+                    DVec3::new(uniform() * 4.0, uniform() * 4.5 + 0.5, uniform() * 2.0 + 5.0) * scale + shift;
+                let rays: [Ray; PACKET_RAYS] = std::array::from_fn(|lane| {
+                    // A point of the world-space hyperboloid: on its surface
+                    // at height y, on a cap's rim, or near either.
+                    let angle = uniform() * std::f64::consts::PI;
+                    let y = if lane == 1 { uniform() } else { uniform().signum() };
+                    let nudge = 1e-9 * [1.0, 1e-4, 1e-7][(uniform().abs() * 2.999) as usize];
+                    let radius = 0.5f64.hypot(y) * (1.0 + nudge * uniform());
+                    let target =
+                        DVec3::new(radius * angle.cos(), y + nudge * uniform(), radius * angle.sin());
+                    let direction = match lane {
+                        0 => DVec3::new(uniform(), uniform() - 0.5, uniform() - 0.5),
+                        3 => return cone_parallel_ray(&scan, &primitives, &shared, origin, &mut uniform),
+                        _ => target * scale + shift - origin,
+                    };
+                    let mut ray = Ray::new(origin, direction.normalize_or(DVec3::Y));
+                    if uniform() > 0.7 {
+                        ray.t_max = (5.0 + 2.0 * uniform()) * scale;
+                    }
+                    ray
+                });
+                let side_by_side = scan.intersect_from_one_origin(&primitives, &shared, &rays);
+                for lane in 0..PACKET_RAYS {
+                    let alone = scan.intersect(&primitives, &shared, &rays[lane]);
+                    assert_eq!(side_by_side[lane], alone, "scale {scale}, {:?}", rays[lane]);
+                    if let Some((_, part, 1 | 3)) = alone {
+                        parts_hit[part as usize] += 1;
+                    }
+                    compared += 1;
+                }
+            }
+        }
+        assert_eq!(compared, 3 * 1_000 * PACKET_RAYS);
+        // Every part was met often enough for the lanes to be tried on it.
+        assert!(parts_hit.iter().all(|&hits| hits > 100), "{parts_hit:?}");
     }
 
     /// A room of planes and spheres large enough for the occlusion test in

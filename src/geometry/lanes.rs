@@ -18,13 +18,13 @@
 //! comparisons are the ordered ones Rust's `>` and `==` are), so four
 //! lanes give the bits of four scalar calls.
 
-use std::ops::{Add, Div, Mul, Sub};
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// One `f64` or several side by side: arithmetic, constants, and lane-wise
 /// comparisons and selects (no branches, so that a lane type can compute
 /// every lane at once).
 pub trait Lane:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
 {
     /// One truth value per lane.
     type Mask: Copy;
@@ -35,12 +35,22 @@ pub trait Lane:
     fn abs(self) -> Self;
     /// The square root per lane, correctly rounded (as `f64::sqrt`).
     fn sqrt(self) -> Self;
+    /// `self * factor + addend` per lane, rounded once (as `f64::mul_add`).
+    fn mul_add(self, factor: Self, addend: Self) -> Self;
+    /// `|self|` with the sign of `sign`, per lane (as `f64::copysign`).
+    fn copysign(self, sign: Self) -> Self;
     /// Per lane, `self > other` (false where either is NaN).
     fn greater_than(self, other: Self) -> Self::Mask;
+    /// Per lane, `self >= other` (false where either is NaN).
+    fn at_least(self, other: Self) -> Self::Mask;
     /// Per lane, `self == other` (false where either is NaN).
     fn equal(self, other: Self) -> Self::Mask;
     /// Per lane, both masks true.
     fn both(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Per lane, either mask true.
+    fn either(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Per lane, the mask false.
+    fn not(mask: Self::Mask) -> Self::Mask;
     /// Per lane, `if mask { when_true } else { when_false }`.
     fn select(mask: Self::Mask, when_true: Self, when_false: Self) -> Self;
 }
@@ -63,8 +73,23 @@ impl Lane for f64 {
     }
 
     #[inline(always)]
+    fn mul_add(self, factor: f64, addend: f64) -> f64 {
+        f64::mul_add(self, factor, addend)
+    }
+
+    #[inline(always)]
+    fn copysign(self, sign: f64) -> f64 {
+        f64::copysign(self, sign)
+    }
+
+    #[inline(always)]
     fn greater_than(self, other: f64) -> bool {
         self > other
+    }
+
+    #[inline(always)]
+    fn at_least(self, other: f64) -> bool {
+        self >= other
     }
 
     #[inline(always)]
@@ -78,6 +103,16 @@ impl Lane for f64 {
     }
 
     #[inline(always)]
+    fn either(a: bool, b: bool) -> bool {
+        a || b
+    }
+
+    #[inline(always)]
+    fn not(mask: bool) -> bool {
+        !mask
+    }
+
+    #[inline(always)]
     fn select(mask: bool, when_true: f64, when_false: f64) -> f64 {
         if mask { when_true } else { when_false }
     }
@@ -86,16 +121,58 @@ impl Lane for f64 {
 /// Lanes of [`avx::F64x4Avx`].
 pub const LANES: usize = 4;
 
+/// Vectors side by side, one per lane: a packet's ray directions.
+#[derive(Clone, Copy, Debug)]
+pub struct VectorLanes<T: Lane> {
+    pub x: T,
+    pub y: T,
+    pub z: T,
+}
+
+impl<T: Lane> VectorLanes<T> {
+    /// `v.dot(lane)` per lane, as glam's `DVec3::dot` computes it.
+    #[inline(always)]
+    pub fn dot(&self, v: glam::DVec3) -> T {
+        self.x.constant(v.x) * self.x + self.y.constant(v.y) * self.y + self.z.constant(v.z) * self.z
+    }
+
+    /// `map.transform_vector3(lane)` per lane, as glam computes it.
+    #[inline(always)]
+    pub fn transformed_by(&self, map: &glam::DAffine3) -> VectorLanes<T> {
+        let (x_axis, y_axis, z_axis) = (map.matrix3.x_axis, map.matrix3.y_axis, map.matrix3.z_axis);
+        let row = |i: usize| {
+            self.x.constant(x_axis[i]) * self.x
+                + self.y.constant(y_axis[i]) * self.y
+                + self.z.constant(z_axis[i]) * self.z
+        };
+        VectorLanes {
+            x: row(0),
+            y: row(1),
+            z: row(2),
+        }
+    }
+
+    /// `origin + lane * t` per lane (`Ray::at`), for a shared `origin`.
+    #[inline(always)]
+    pub fn along_from(&self, origin: glam::DVec3, t: T) -> VectorLanes<T> {
+        VectorLanes {
+            x: self.x.constant(origin.x) + self.x * t,
+            y: self.y.constant(origin.y) + self.y * t,
+            z: self.z.constant(origin.z) + self.z * t,
+        }
+    }
+}
+
 /// Four lanes in one AVX register.
 #[cfg(target_arch = "x86_64")]
 pub mod avx {
     use std::arch::x86_64::{
-        __m256d, _CMP_EQ_OQ, _CMP_GT_OQ, _mm256_add_epi64, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd,
-        _mm256_blendv_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_div_pd,
-        _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd,
-        _mm256_sqrt_pd, _mm256_storeu_pd, _mm256_sub_pd,
+        __m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _mm256_add_epi64, _mm256_add_pd, _mm256_and_pd,
+        _mm256_andnot_pd, _mm256_blendv_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_cmp_pd,
+        _mm256_div_pd, _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd,
+        _mm256_set1_epi64x, _mm256_set1_pd, _mm256_sqrt_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
     };
-    use std::ops::{Add, Div, Mul, Sub};
+    use std::ops::{Add, Div, Mul, Neg, Sub};
 
     use super::{LANES, Lane};
 
@@ -188,6 +265,16 @@ pub mod avx {
     lane_wise!(Mul, mul, _mm256_mul_pd);
     lane_wise!(Div, div, _mm256_div_pd);
 
+    impl Neg for F64x4Avx {
+        type Output = F64x4Avx;
+        /// The sign bit flipped, as `-x` on an `f64` (not `0 - x`, which
+        /// differs at zero).
+        #[inline(always)]
+        fn neg(self) -> F64x4Avx {
+            F64x4Avx(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
+        }
+    }
+
     impl Lane for F64x4Avx {
         type Mask = MaskAvx;
 
@@ -206,8 +293,30 @@ pub mod avx {
         }
 
         #[inline(always)]
+        fn mul_add(self, factor: F64x4Avx, addend: F64x4Avx) -> F64x4Avx {
+            F64x4Avx(unsafe { _mm256_fmadd_pd(self.0, factor.0, addend.0) })
+        }
+
+        #[inline(always)]
+        fn copysign(self, sign: F64x4Avx) -> F64x4Avx {
+            // SAFETY: as for every operation here.
+            F64x4Avx(unsafe {
+                let sign_bit = _mm256_set1_pd(-0.0);
+                _mm256_or_pd(
+                    _mm256_andnot_pd(sign_bit, self.0),
+                    _mm256_and_pd(sign_bit, sign.0),
+                )
+            })
+        }
+
+        #[inline(always)]
         fn greater_than(self, other: F64x4Avx) -> MaskAvx {
             MaskAvx(unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, other.0) })
+        }
+
+        #[inline(always)]
+        fn at_least(self, other: F64x4Avx) -> MaskAvx {
+            MaskAvx(unsafe { _mm256_cmp_pd::<_CMP_GE_OQ>(self.0, other.0) })
         }
 
         #[inline(always)]
@@ -218,6 +327,16 @@ pub mod avx {
         #[inline(always)]
         fn both(a: MaskAvx, b: MaskAvx) -> MaskAvx {
             MaskAvx(unsafe { _mm256_and_pd(a.0, b.0) })
+        }
+
+        #[inline(always)]
+        fn either(a: MaskAvx, b: MaskAvx) -> MaskAvx {
+            a.or(b)
+        }
+
+        #[inline(always)]
+        fn not(mask: MaskAvx) -> MaskAvx {
+            MaskAvx(unsafe { _mm256_xor_pd(mask.0, _mm256_castsi256_pd(_mm256_set1_epi64x(-1))) })
         }
 
         #[inline(always)]
@@ -245,13 +364,26 @@ mod tests {
             numbers(a.abs()),
             numbers(a.abs().sqrt()),
             numbers(b.sqrt()),
+            numbers(a.mul_add(b, b)),
+            numbers(a.mul_add(a, -b)),
+            numbers(-a),
+            numbers(b.copysign(a)),
+            numbers(a.copysign(b)),
             numbers(T::select(a.greater_than(b), a, b)),
+            numbers(T::select(a.at_least(a * a.constant(1.0)), a, b)),
+            numbers(T::select(b.at_least(a), a, b)),
             numbers(T::select(a.equal(a.constant(0.0)), a, b)),
             numbers(T::select(
                 T::both(a.greater_than(b), b.greater_than(a.constant(1.0))),
                 a,
                 b,
             )),
+            numbers(T::select(
+                T::either(a.greater_than(b), b.greater_than(a.constant(4.0))),
+                a,
+                b,
+            )),
+            numbers(T::select(T::not(a.greater_than(b)), a, b)),
         ];
         for lane in 0..LANES {
             let (x, y) = (A[lane], B[lane]);
@@ -263,9 +395,18 @@ mod tests {
                 x.abs(),
                 x.abs().sqrt(),
                 y.sqrt(),
+                x.mul_add(y, y),
+                x.mul_add(x, -y),
+                -x,
+                y.copysign(x),
+                x.copysign(y),
                 f64::select(x.greater_than(y), x, y),
+                f64::select(x >= x * 1.0, x, y),
+                f64::select(y >= x, x, y),
                 f64::select(x.equal(0.0), x, y),
                 f64::select(f64::both(x > y, y > 1.0), x, y),
+                f64::select(x > y || y > 4.0, x, y),
+                f64::select(x <= y, x, y),
             ];
             for (result, expected) in results.iter().zip(expected) {
                 assert_eq!(result[lane].to_bits(), expected.to_bits(), "lane {lane}");

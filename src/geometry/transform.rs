@@ -72,6 +72,11 @@ impl Transform {
         &self.world_from_object
     }
 
+    /// The map [`Transform::ray_to_object`] applies.
+    pub fn object_from_world(&self) -> &DAffine3 {
+        &self.object_from_world
+    }
+
     /// Maps a world-space ray into object space, keeping `t` meaningful.
     pub fn ray_to_object(&self, ray: &Ray) -> Ray {
         Ray {

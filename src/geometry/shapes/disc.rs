@@ -2,7 +2,8 @@
 
 use glam::DVec3;
 
-use super::{plane_hit_parameter, point_on_plane};
+use super::{plane_hit_parameter, plane_origin_term, point_on_plane};
+use crate::geometry::lanes::{Lane, VectorLanes};
 use crate::geometry::ray::{Ray, SurfacePoint};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,6 +20,32 @@ impl Disc {
         let t = plane_hit_parameter(ray, self.center, self.normal)?;
         let offset = ray.at(t) - self.center;
         (offset.length_squared() <= self.radius * self.radius).then_some(t)
+    }
+
+    /// [`Disc::nearest_hit_distance`] of rays from one `origin` in the
+    /// `directions` lanes, each within `(0, t_max)` of its lane: the same
+    /// operations, so the same bits. Infinite where a lane misses.
+    #[inline(always)]
+    pub fn nearest_hits_side_by_side<T: Lane>(
+        &self,
+        origin: DVec3,
+        directions: &VectorLanes<T>,
+        t_max: T,
+    ) -> T {
+        let number = |value: f64| t_max.constant(value);
+        // `plane_hit_parameter`: parallel rays get an infinite or NaN
+        // quotient, which the range test rejects as the scalar test's
+        // zero check does.
+        let t = number(plane_origin_term(origin, self.center, self.normal)) / directions.dot(self.normal);
+        let in_range = T::both(t.greater_than(number(0.0)), t_max.greater_than(t));
+        let point = directions.along_from(origin, t);
+        let (x, y, z) = (
+            point.x - number(self.center.x),
+            point.y - number(self.center.y),
+            point.z - number(self.center.z),
+        );
+        let inside = number(self.radius * self.radius).at_least(x * x + y * y + z * z);
+        T::select(T::both(in_range, inside), t, number(f64::INFINITY))
     }
 
     #[inline(always)]

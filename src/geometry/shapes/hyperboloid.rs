@@ -12,6 +12,7 @@
 
 use glam::DVec3;
 
+use crate::geometry::lanes::{Lane, VectorLanes};
 use crate::geometry::math::{difference_of_products, max_abs_component};
 use crate::geometry::quadratic::{QuadraticRoots, quadratic_roots};
 use crate::geometry::ray::{Ray, SurfacePoint, position_error_bound};
@@ -63,6 +64,76 @@ impl HyperboloidSurface {
                 }
             }
         }
+    }
+
+    /// [`HyperboloidSurface::nearest_hit_distance`] of rays from one
+    /// `origin` in the `directions` lanes, each within `(0, t_max)` of its
+    /// lane: the same operations on the same numbers, so the same bits.
+    /// Returns each lane's parameter (infinite for a miss) and the lanes
+    /// whose quadratic the lanes do not solve (a vanishing leading
+    /// coefficient, a root at zero or a root that overflows), which the
+    /// caller must ask the scalar test about.
+    #[inline(always)]
+    pub fn nearest_hits_side_by_side<T: Lane>(
+        &self,
+        origin: DVec3,
+        directions: &VectorLanes<T>,
+        t_max: T,
+    ) -> (T, T::Mask) {
+        let (o, d) = (origin, directions);
+        let number = |value: f64| t_max.constant(value);
+        // (`number` only splats a constant: it needs no CPU features.)
+        let s2 = self.slope * self.slope;
+        let a = d.x * d.x + d.z * d.z - number(s2) * d.y * d.y;
+        let h = number(o.x) * d.x + number(o.z) * d.z - number(s2 * o.y) * d.y;
+        let c = o.x * o.x + o.z * o.z - s2 * o.y * o.y - self.waist_radius * self.waist_radius;
+        // `difference_of_products(h, h, a, c)`, step by step.
+        let cd = a * number(c);
+        let error = (-a).mul_add(number(c), cd);
+        let discriminant = h.mul_add(h, -cd) + error;
+        // `quadratic_roots`, for the lanes where it takes its main path.
+        let zero = number(0.0);
+        let infinity = number(f64::INFINITY);
+        let leading_vanishes = a.equal(zero);
+        let real = discriminant.at_least(zero);
+        let q = -(h + discriminant.sqrt().copysign(h));
+        let (near, far) = (number(c) / q, q / a);
+        let regular = T::both(
+            q.abs().greater_than(zero),
+            T::both(
+                infinity.greater_than(near.abs()),
+                infinity.greater_than(far.abs()),
+            ),
+        );
+        let rerun = T::either(leading_vanishes, T::both(real, T::not(regular)));
+        // The two roots in order. (Equal roots are equal numbers, or both
+        // zero and outside the range: either order answers the same.)
+        let swapped = near.greater_than(far);
+        let (t0, t1) = (T::select(swapped, far, near), T::select(swapped, near, far));
+        let solved = T::both(real, regular);
+        let nearest = T::select(
+            self.within_side_by_side(o.y, d.y, t0, t_max),
+            t0,
+            T::select(self.within_side_by_side(o.y, d.y, t1, t_max), t1, infinity),
+        );
+        (T::select(solved, nearest, infinity), rerun)
+    }
+
+    /// Per lane, whether the root `t` of a ray from height `origin_y`
+    /// with direction `direction_y` lies in `(0, t_max)` and between the
+    /// clipping heights. (A function, not a closure: a closure is not
+    /// compiled for the CPU features of the function that calls it, see
+    /// `render::cpu`.)
+    #[inline(always)]
+    fn within_side_by_side<T: Lane>(&self, origin_y: f64, direction_y: T, t: T, t_max: T) -> T::Mask {
+        let y = t.constant(origin_y) + t * direction_y;
+        T::both(
+            T::both(t.greater_than(t.constant(0.0)), t_max.greater_than(t)),
+            T::both(
+                y.at_least(t.constant(self.y_min)),
+                t.constant(self.y_max).at_least(y),
+            ),
+        )
     }
 
     /// The hit refined by one Newton step along the gradient onto the
