@@ -583,12 +583,12 @@ impl LinearScan {
             // leaves open go on to the exact test.
             let limited: [Ray; PACKET_RAYS] =
                 std::array::from_fn(|lane| limited_to(&rays[lane], nearest[lane]));
-            let mut open = 0;
-            for (lane, ray) in limited.iter().enumerate() {
-                if !other.bound_rejects(ray) {
-                    open |= 1 << lane;
-                }
-            }
+            // SAFETY: the function runs only where the CPU has AVX2 and FMA.
+            let t_max = unsafe { F64x4Avx::load(std::array::from_fn(|lane| limited[lane].t_max)) };
+            let mut open = match other.bound {
+                Some(bound) => bound.may_hit_side_by_side(origin, &directions, a, t_max).bits(),
+                None => EVERY_LANE,
+            };
             if open == 0 {
                 continue;
             }
@@ -601,8 +601,6 @@ impl LinearScan {
                     ),
                     None => (origin, directions),
                 };
-                // SAFETY: the function runs only where the CPU has AVX2 and FMA.
-                let t_max = unsafe { F64x4Avx::load(std::array::from_fn(|lane| limited[lane].t_max)) };
                 let (t, part, rerun) =
                     capped.nearest_hits_side_by_side(object_origin, &object_directions, t_max);
                 let (t, part, rerun) = (t.to_array(), part.to_array(), rerun.bits());

@@ -3,6 +3,7 @@
 
 use glam::DVec3;
 
+use super::lanes::{Lane, VectorLanes};
 use super::math::max_abs_component;
 use super::ray::Ray;
 
@@ -60,6 +61,40 @@ impl BoundingSphere {
         // |f| > r + t_max |d|; |d| = sqrt(a) <= (1 + a) / 2.
         let reach = self.radius + ray.t_max * (0.5 + 0.5 * a);
         !(outside && distance_squared > reach * reach * (1.0 + BOUND_TEST_ROUNDING) + f64::MIN_POSITIVE)
+    }
+
+    /// Per lane, [`BoundingSphere::may_hit`] of the ray from `origin` in
+    /// the `directions` lanes within `(0, t_max)`, given `a`, each
+    /// direction's squared length: the same operations, so the same
+    /// answers (the origin's terms computed once).
+    #[inline(always)]
+    pub fn may_hit_side_by_side<T: Lane>(
+        &self,
+        origin: DVec3,
+        directions: &VectorLanes<T>,
+        a: T,
+        t_max: T,
+    ) -> T::Mask {
+        let number = |value: f64| a.constant(value);
+        let f = origin - self.center;
+        let h = directions.dot(f);
+        let radius_squared = self.radius * self.radius;
+        let distance_squared = f.length_squared();
+        let outside = distance_squared > radius_squared;
+        let scaled_distance = a * number(distance_squared);
+        let line_passes_wide = (scaled_distance - h * h).greater_than(
+            a * number(radius_squared)
+                + number(BOUND_TEST_ROUNDING) * scaled_distance
+                + number(f64::MIN_POSITIVE),
+        );
+        if !outside {
+            return T::not(line_passes_wide);
+        }
+        let reach = number(self.radius) + t_max * (number(0.5) + number(0.5) * a);
+        let out_of_reach = number(distance_squared)
+            .greater_than(reach * reach * number(1.0 + BOUND_TEST_ROUNDING) + number(f64::MIN_POSITIVE));
+        let moving_away = h.greater_than(number(0.0));
+        T::not(T::either(moving_away, T::either(line_passes_wide, out_of_reach)))
     }
 }
 
@@ -240,7 +275,48 @@ mod tests {
     /// hit and some not of unit length: whenever the exact test of the
     /// sphere the bound was made for hits, the bound lets the ray through.
     /// And the bound is not a pass-through: it rejects every ray whose line
-    /// passes wide of it.
+    /// passes wide of it. Its test in lanes answers every ray as it does.
+    /// [`BoundingSphere::may_hit_side_by_side`] answers as
+    /// [`BoundingSphere::may_hit`]: on one `f64` lane, and (where the CPU
+    /// has AVX2) on four lanes of the ray's direction with four limits.
+    fn assert_side_by_side_answers_as_alone(bound: &BoundingSphere, ray: &Ray) {
+        let d = ray.direction;
+        let a = d.length_squared();
+        let one = VectorLanes {
+            x: d.x,
+            y: d.y,
+            z: d.z,
+        };
+        assert_eq!(
+            bound.may_hit_side_by_side(ray.origin, &one, a, ray.t_max),
+            bound.may_hit(ray),
+            "{ray:?}"
+        );
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu_features::has_avx2_and_fma() {
+            use crate::geometry::lanes::avx::F64x4Avx;
+            let limits = [ray.t_max, ray.t_max * 0.5, f64::INFINITY, ray.t_max * 2.0];
+            // SAFETY: the features were detected above.
+            let (lanes, t_max) = unsafe {
+                (
+                    VectorLanes {
+                        x: F64x4Avx::load([d.x; 4]),
+                        y: F64x4Avx::load([d.y; 4]),
+                        z: F64x4Avx::load([d.z; 4]),
+                    },
+                    F64x4Avx::load(limits),
+                )
+            };
+            let bits = bound
+                .may_hit_side_by_side(ray.origin, &lanes, lanes.x.constant(a), t_max)
+                .bits();
+            for (lane, t_max) in limits.into_iter().enumerate() {
+                let alone = bound.may_hit(&Ray { t_max, ..*ray });
+                assert_eq!(bits & (1 << lane) != 0, alone, "lane {lane} of {ray:?}");
+            }
+        }
+    }
+
     #[test]
     fn bounding_sphere_never_rejects_a_ray_that_reaches_its_sphere() {
         let mut uniform = signed_uniforms(0x5851_f42d_4c95_7f2d);
@@ -286,6 +362,7 @@ mod tests {
                         hits += 1;
                         assert!(bound.may_hit(&ray), "scale {scale}: {ray:?} hits {inner:?}");
                     }
+                    assert_side_by_side_answers_as_alone(&bound, &ray);
                     let line_distance = (origin - center).cross(direction).length() / direction.length();
                     // (The bound's margin grows with the distance from the
                     // origin of coordinates, so a wide miss is wide of it.)
