@@ -444,6 +444,13 @@ fn shade_direct<O: TraceObserver>(
         observer.ambient_term(color);
     }
     let reflects_direct_light = material.reflects_direct_light(settings.mode.full_phong);
+    let draws_soft_shadow_dimensions = settings.mode.shadow && settings.sampling.soft_shadow_rays.is_some();
+    if !reflects_direct_light && !draws_soft_shadow_dimensions && !O::ACTIVE {
+        // No light adds anything here, and no estimate's random dimension
+        // needs passing over: the lights need not be looked at (an
+        // observer still hears why each adds nothing).
+        return color;
+    }
     for (light_index, light) in world.lights.iter().enumerate() {
         let (light_direction, emission) = match light_towards_side(point, side, light) {
             Ok(seen) => seen,
@@ -460,7 +467,7 @@ fn shade_direct<O: TraceObserver>(
             // dimension a soft-shadow estimate would have taken is passed
             // over, so the estimates after this one draw the numbers they
             // always drew, and the image is the one the rays would give.
-            if settings.mode.shadow && settings.sampling.soft_shadow_rays.is_some() {
+            if draws_soft_shadow_dimensions {
                 *sampler.next_dimension += 1;
             }
             if O::ACTIVE {
@@ -468,6 +475,21 @@ fn shade_direct<O: TraceObserver>(
             }
             continue;
         }
+        // A hard shadow is tested before the light's response is worked
+        // out: where its ray is blocked the term is zero, and the response
+        // (with a power for the highlight) is not needed.
+        let hard_shadow = if settings.mode.shadow && settings.sampling.soft_shadow_rays.is_none() {
+            let visibility = hard_shadow_visibility(world, point, side, light, light_index, sampler, counts);
+            if visibility.fraction == 0.0 {
+                if O::ACTIVE {
+                    observer.light_term(light_index, tested(&visibility), Color::ZERO);
+                }
+                continue;
+            }
+            Some(visibility)
+        } else {
+            None
+        };
         let cos_light = normal.dot(light_direction).max(0.0);
         let mut response = material.diffuse * cos_light;
         if settings.mode.full_phong && material.specular != Color::ZERO {
@@ -481,41 +503,37 @@ fn shade_direct<O: TraceObserver>(
             }
         }
         let contribution = light.radiance * emission * response;
-        let visibility = if settings.mode.shadow {
-            let visibility = light_visibility(
-                world,
-                settings,
-                point,
-                side,
-                light,
-                light_index,
-                light_direction,
-                contribution,
-                sampler,
-                counts,
-            );
-            if visibility.fraction == 0.0 {
-                let outcome = LightOutcome::Tested {
-                    fraction: 0.0,
-                    rays_cast: visibility.rays_cast,
-                };
-                if O::ACTIVE {
-                    observer.light_term(light_index, outcome, Color::ZERO);
+        let visibility = match (hard_shadow, settings.sampling.soft_shadow_rays) {
+            (Some(visibility), _) => visibility,
+            (None, Some(ray_count)) if settings.mode.shadow => {
+                let visibility = soft_shadow_visibility(
+                    world,
+                    settings,
+                    point,
+                    side,
+                    light,
+                    light_index,
+                    light_direction,
+                    ray_count,
+                    contribution,
+                    sampler,
+                    counts,
+                );
+                if visibility.fraction == 0.0 {
+                    if O::ACTIVE {
+                        observer.light_term(light_index, tested(&visibility), Color::ZERO);
+                    }
+                    continue;
                 }
-                continue;
+                visibility
             }
-            visibility
-        } else {
-            VisibilityEstimate {
+            _ => VisibilityEstimate {
                 fraction: 1.0,
                 rays_cast: 0,
-            }
+            },
         };
         let outcome = if settings.mode.shadow {
-            LightOutcome::Tested {
-                fraction: visibility.fraction,
-                rays_cast: visibility.rays_cast,
-            }
+            tested(&visibility)
         } else {
             LightOutcome::NotShadowTested
         };
@@ -526,6 +544,14 @@ fn shade_direct<O: TraceObserver>(
         sampler.variance += contribution * contribution * visibility.variance();
     }
     color
+}
+
+/// What a visibility estimate says about its light.
+fn tested(visibility: &VisibilityEstimate) -> LightOutcome {
+    LightOutcome::Tested {
+        fraction: visibility.fraction,
+        rays_cast: visibility.rays_cast,
+    }
 }
 
 /// The unit direction to `light` and its emission factor that way, when
@@ -565,14 +591,40 @@ struct ShadowSampler<'a> {
     shadow_bundle: &'a mut ShadowBundle,
 }
 
+/// Whether `light` is seen from the `side` (a unit normal) of `point`, by
+/// one ray at its centre: a hard shadow.
+#[inline(always)]
+fn hard_shadow_visibility(
+    world: &World,
+    point: &SurfacePoint,
+    side: DVec3,
+    light: &Light,
+    light_index: usize,
+    sampler: &mut ShadowSampler,
+    counts: &mut RayCounts,
+) -> VisibilityEstimate {
+    counts.light_queries += 1;
+    counts.shadow += 1;
+    let shadow_ray = point.spawn_ray_towards_from_side(light.position, side);
+    let fraction = if world.occluded_with_hint(&shadow_ray, &mut sampler.hints[light_index]) {
+        0.0
+    } else {
+        1.0
+    };
+    VisibilityEstimate {
+        fraction,
+        rays_cast: 1,
+    }
+}
+
 /// The fraction of `light` seen from the `side` (a unit normal) of
-/// `point`: one ray at its centre for hard shadows, or the soft-shadow
-/// estimate over its disc. Disc points below the side's horizon count as
-/// occluded without a ray: no light from there reaches this side, and a ray
-/// towards them would start on the other side of an open surface.
+/// `point`: the soft-shadow estimate over its disc from up to `ray_count`
+/// rays. Disc points below the side's horizon count as occluded without
+/// a ray: no light from there reaches this side, and a ray towards them
+/// would start on the other side of an open surface.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn light_visibility(
+fn soft_shadow_visibility(
     world: &World,
     settings: &RenderSettings,
     point: &SurfacePoint,
@@ -580,25 +632,13 @@ fn light_visibility(
     light: &Light,
     light_index: usize,
     light_direction: DVec3,
+    ray_count: u32,
     contribution: Color,
     sampler: &mut ShadowSampler,
     counts: &mut RayCounts,
 ) -> VisibilityEstimate {
     counts.light_queries += 1;
     let hint = &mut sampler.hints[light_index];
-    let Some(ray_count) = settings.sampling.soft_shadow_rays else {
-        counts.shadow += 1;
-        let shadow_ray = point.spawn_ray_towards_from_side(light.position, side);
-        let fraction = if world.occluded_with_hint(&shadow_ray, hint) {
-            0.0
-        } else {
-            1.0
-        };
-        return VisibilityEstimate {
-            fraction,
-            rays_cast: 1,
-        };
-    };
     let scramble = sampler.key.hash(*sampler.next_dimension) as u32;
     *sampler.next_dimension += 1;
     let (disc_u, disc_v) = orthonormal_basis(light_direction);
