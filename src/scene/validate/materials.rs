@@ -86,7 +86,9 @@ impl Validator<'_> {
     }
 
     /// Warns about materials no object uses, and notes their image files
-    /// for the asset pass to check (they are not loaded).
+    /// for the asset pass to check (they are not loaded). Their values are
+    /// checked as a used material's are: a mistake in one is an error
+    /// before an object starts to use it, not after.
     pub(super) fn unused_materials(
         &mut self,
         description: &SceneDescription,
@@ -99,6 +101,9 @@ impl Validator<'_> {
                     &format!("materials.{name}"),
                     format!("material \"{name}\" is defined but no object uses it"),
                 );
+                // Built only for its diagnostics, with requests of its own
+                // that are dropped: nothing of it is kept or loaded.
+                self.build_material(name, material, &mut AssetRequests::default());
                 if let Some(TextureDescription::Image(image)) = &material.texture {
                     assets.note_unused_image(&image.path, &format!("materials.{name}.texture.path"), name);
                 }

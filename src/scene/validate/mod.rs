@@ -401,6 +401,29 @@ mod tests {
         assert!(loaded.warnings.iter().any(|w| w.path == "materials.spare"));
     }
 
+    /// A mistake in a material no object uses yet is an error at its
+    /// field, as it would be once an object used it (it was only warned
+    /// about as unused, and its values never read).
+    #[test]
+    fn unused_materials_are_checked_like_used_ones() {
+        let loaded = load(
+            "(materials: {\"used\": (), \"spare\": (refractive_index: -1.5)}, objects: [Sphere(material: \"used\")])",
+        );
+        let Err(error) = loaded else {
+            panic!("a negative refractive index loaded");
+        };
+        let crate::scene::SceneError::Invalid { diagnostics } = error else {
+            panic!("not a validation error: {error}");
+        };
+        assert!(
+            diagnostics
+                .iter()
+                .any(|d| d.path == "materials.spare.refractive_index"
+                    && d.severity == crate::scene::diagnostics::Severity::Error),
+            "{diagnostics:?}"
+        );
+    }
+
     #[test]
     fn a_material_starts_from_a_preset_and_overrides_fields() {
         let loaded = load(
