@@ -25,7 +25,7 @@ use glam::DVec3;
 use super::SharedGeometry;
 use super::primitive::{Primitive, PrimitiveShape, SURFACE_PART};
 use crate::geometry::bounds::{BoundingSphere, SegmentsAgainstPlane, segments_towards_ball_against_plane};
-use crate::geometry::lanes::{LANES, VectorLanes};
+use crate::geometry::lanes::{LANES, RaysFromOneOrigin, VectorLanes};
 use crate::geometry::ray::Ray;
 use crate::geometry::shapes::{
     Shape, Sphere, SphereOriginTerms, plane_hit_parameter, plane_hit_parameter_with, plane_origin_term,
@@ -585,8 +585,13 @@ impl LinearScan {
                 std::array::from_fn(|lane| limited_to(&rays[lane], nearest[lane]));
             // SAFETY: the function runs only where the CPU has AVX2 and FMA.
             let t_max = unsafe { F64x4Avx::load(std::array::from_fn(|lane| limited[lane].t_max)) };
+            let packet = RaysFromOneOrigin {
+                origin,
+                directions,
+                t_max,
+            };
             let mut open = match other.bound {
-                Some(bound) => bound.may_hit_side_by_side(origin, &directions, a, t_max).bits(),
+                Some(bound) => bound.may_hit_side_by_side(&packet, a).bits(),
                 None => EVERY_LANE,
             };
             if open == 0 {
@@ -594,15 +599,15 @@ impl LinearScan {
             }
             let mut hits: [Option<(f64, u32)>; PACKET_RAYS] = [None; PACKET_RAYS];
             if let PrimitiveShape::CappedHyperboloid(capped) = &primitive.shape {
-                let (object_origin, object_directions) = match primitive.transform(shared) {
-                    Some(transform) => (
-                        transform.point_to_object(origin),
-                        directions.transformed_by(transform.object_from_world()),
-                    ),
-                    None => (origin, directions),
+                let in_object_space = match primitive.transform(shared) {
+                    Some(transform) => RaysFromOneOrigin {
+                        origin: transform.point_to_object(origin),
+                        directions: directions.transformed_by(transform.object_from_world()),
+                        t_max,
+                    },
+                    None => packet,
                 };
-                let (t, part, rerun) =
-                    capped.nearest_hits_side_by_side(object_origin, &object_directions, t_max);
+                let (t, part, rerun) = capped.nearest_hits_side_by_side(&in_object_space);
                 let (t, part, rerun) = (t.to_array(), part.to_array(), rerun.bits());
                 for lane in 0..PACKET_RAYS {
                     if rerun & (1 << lane) == 0 && t[lane] != f64::INFINITY {

@@ -18,7 +18,7 @@ use glam::DVec2;
 
 use super::SharedGeometry;
 use crate::geometry::bounds::BoundingSphere;
-use crate::geometry::lanes::{Lane, VectorLanes};
+use crate::geometry::lanes::{Lane, RaysFromOneOrigin};
 use crate::geometry::ray::{Ray, SurfacePoint};
 use crate::geometry::shapes::{Disc, HyperboloidSurface, Shape};
 use crate::geometry::transform::Transform;
@@ -114,27 +114,22 @@ impl CappedHyperboloid {
 }
 
 impl CappedHyperboloid {
-    /// `CappedHyperboloid::nearest_hit` of rays from one object-space
-    /// `origin` in the object-space `directions` lanes, each within
-    /// `(0, t_max)` of its lane: per lane the nearest parameter (infinite
-    /// for a miss) and its part (as a number), with the same bits as the
-    /// scalar test, and the lanes the caller must ask the scalar test
-    /// about instead (see [`HyperboloidSurface::nearest_hits_side_by_side`]).
+    /// `CappedHyperboloid::nearest_hit` of each object-space ray of
+    /// `rays`: per lane the nearest parameter (infinite for a miss) and
+    /// its part (as a number), with the same bits as the scalar test, and
+    /// the lanes the caller must ask the scalar test about instead (see
+    /// [`HyperboloidSurface::nearest_hits_side_by_side`]).
     #[inline(always)]
-    pub fn nearest_hits_side_by_side<T: Lane>(
-        &self,
-        origin: DVec3,
-        directions: &VectorLanes<T>,
-        t_max: T,
-    ) -> (T, T, T::Mask) {
+    pub fn nearest_hits_side_by_side<T: Lane>(&self, rays: &RaysFromOneOrigin<T>) -> (T, T, T::Mask) {
+        let t_max = rays.t_max;
         let infinity = t_max.constant(f64::INFINITY);
-        let (surface, rerun) = self.surface.nearest_hits_side_by_side(origin, directions, t_max);
+        let (surface, rerun) = self.surface.nearest_hits_side_by_side(rays);
         let surface_hit = infinity.greater_than(surface);
         let mut nearest = surface;
         let mut part = t_max.constant(f64::from(SURFACE_PART));
         let mut limit = T::select(surface_hit, surface, t_max);
         for cap in [BOTTOM_CAP_PART, TOP_CAP_PART] {
-            let t = self.cap(cap).nearest_hits_side_by_side(origin, directions, limit);
+            let t = self.cap(cap).nearest_hits_side_by_side(&rays.limited_to(limit));
             let hit = infinity.greater_than(t);
             nearest = T::select(hit, t, nearest);
             part = T::select(hit, t_max.constant(f64::from(cap)), part);

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::lanes::{Lane, VectorLanes};
+use super::lanes::{Lane, RaysFromOneOrigin};
 use super::math::max_abs_component;
 use super::ray::Ray;
 
@@ -63,21 +63,14 @@ impl BoundingSphere {
         !(outside && distance_squared > reach * reach * (1.0 + BOUND_TEST_ROUNDING) + f64::MIN_POSITIVE)
     }
 
-    /// Per lane, [`BoundingSphere::may_hit`] of the ray from `origin` in
-    /// the `directions` lanes within `(0, t_max)`, given `a`, each
-    /// direction's squared length: the same operations, so the same
-    /// answers (the origin's terms computed once).
+    /// Per lane, [`BoundingSphere::may_hit`] of each ray of `rays`, given
+    /// `a`, each direction's squared length: the same operations, so the
+    /// same answers (the origin's terms computed once).
     #[inline(always)]
-    pub fn may_hit_side_by_side<T: Lane>(
-        &self,
-        origin: DVec3,
-        directions: &VectorLanes<T>,
-        a: T,
-        t_max: T,
-    ) -> T::Mask {
-        let number = |value: f64| a.constant(value);
-        let f = origin - self.center;
-        let h = directions.dot(f);
+    pub fn may_hit_side_by_side<T: Lane>(&self, rays: &RaysFromOneOrigin<T>, a: T) -> T::Mask {
+        let (t_max, number) = (rays.t_max, |value: f64| a.constant(value));
+        let f = rays.origin - self.center;
+        let h = rays.directions.dot(f);
         let radius_squared = self.radius * self.radius;
         let distance_squared = f.length_squared();
         let outside = distance_squared > radius_squared;
@@ -267,6 +260,7 @@ impl PaddedBox {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::lanes::VectorLanes;
     use crate::geometry::shapes::Sphere;
     use crate::geometry::shapes::test_support::signed_uniforms;
 
@@ -282,34 +276,33 @@ mod tests {
     fn assert_side_by_side_answers_as_alone(bound: &BoundingSphere, ray: &Ray) {
         let d = ray.direction;
         let a = d.length_squared();
-        let one = VectorLanes {
-            x: d.x,
-            y: d.y,
-            z: d.z,
+        let one = RaysFromOneOrigin {
+            origin: ray.origin,
+            directions: VectorLanes {
+                x: d.x,
+                y: d.y,
+                z: d.z,
+            },
+            t_max: ray.t_max,
         };
-        assert_eq!(
-            bound.may_hit_side_by_side(ray.origin, &one, a, ray.t_max),
-            bound.may_hit(ray),
-            "{ray:?}"
-        );
+        assert_eq!(bound.may_hit_side_by_side(&one, a), bound.may_hit(ray), "{ray:?}");
         #[cfg(target_arch = "x86_64")]
         if crate::cpu_features::has_avx2_and_fma() {
             use crate::geometry::lanes::avx::F64x4Avx;
             let limits = [ray.t_max, ray.t_max * 0.5, f64::INFINITY, ray.t_max * 2.0];
             // SAFETY: the features were detected above.
-            let (lanes, t_max) = unsafe {
-                (
-                    VectorLanes {
+            let lanes = unsafe {
+                RaysFromOneOrigin {
+                    origin: ray.origin,
+                    directions: VectorLanes {
                         x: F64x4Avx::load([d.x; 4]),
                         y: F64x4Avx::load([d.y; 4]),
                         z: F64x4Avx::load([d.z; 4]),
                     },
-                    F64x4Avx::load(limits),
-                )
+                    t_max: F64x4Avx::load(limits),
+                }
             };
-            let bits = bound
-                .may_hit_side_by_side(ray.origin, &lanes, lanes.x.constant(a), t_max)
-                .bits();
+            let bits = bound.may_hit_side_by_side(&lanes, lanes.t_max.constant(a)).bits();
             for (lane, t_max) in limits.into_iter().enumerate() {
                 let alone = bound.may_hit(&Ray { t_max, ..*ray });
                 assert_eq!(bits & (1 << lane) != 0, alone, "lane {lane} of {ray:?}");

@@ -151,14 +151,32 @@ impl<T: Lane> VectorLanes<T> {
             z: row(2),
         }
     }
+}
 
-    /// `origin + lane * t` per lane (`Ray::at`), for a shared `origin`.
+/// Rays that leave one origin, one per lane (a pinhole camera's packet),
+/// each counting hits in `(0, t_max)` of its lane.
+#[derive(Clone, Copy, Debug)]
+pub struct RaysFromOneOrigin<T: Lane> {
+    pub origin: glam::DVec3,
+    pub directions: VectorLanes<T>,
+    pub t_max: T,
+}
+
+impl<T: Lane> RaysFromOneOrigin<T> {
+    /// The same rays with the limits `t_max`.
     #[inline(always)]
-    pub fn along_from(&self, origin: glam::DVec3, t: T) -> VectorLanes<T> {
+    pub fn limited_to(&self, t_max: T) -> RaysFromOneOrigin<T> {
+        RaysFromOneOrigin { t_max, ..*self }
+    }
+
+    /// The point at `t` of each lane's ray, as `Ray::at` computes it.
+    #[inline(always)]
+    pub fn at(&self, t: T) -> VectorLanes<T> {
+        let (origin, d) = (self.origin, &self.directions);
         VectorLanes {
-            x: self.x.constant(origin.x) + self.x * t,
-            y: self.y.constant(origin.y) + self.y * t,
-            z: self.z.constant(origin.z) + self.z * t,
+            x: t.constant(origin.x) + d.x * t,
+            y: t.constant(origin.y) + d.y * t,
+            z: t.constant(origin.z) + d.z * t,
         }
     }
 }

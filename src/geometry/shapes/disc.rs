@@ -3,7 +3,7 @@
 use glam::DVec3;
 
 use super::{plane_hit_parameter, plane_origin_term, point_on_plane};
-use crate::geometry::lanes::{Lane, VectorLanes};
+use crate::geometry::lanes::{Lane, RaysFromOneOrigin};
 use crate::geometry::ray::{Ray, SurfacePoint};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -22,23 +22,19 @@ impl Disc {
         (offset.length_squared() <= self.radius * self.radius).then_some(t)
     }
 
-    /// [`Disc::nearest_hit_distance`] of rays from one `origin` in the
-    /// `directions` lanes, each within `(0, t_max)` of its lane: the same
+    /// [`Disc::nearest_hit_distance`] of each ray of `rays`: the same
     /// operations, so the same bits. Infinite where a lane misses.
     #[inline(always)]
-    pub fn nearest_hits_side_by_side<T: Lane>(
-        &self,
-        origin: DVec3,
-        directions: &VectorLanes<T>,
-        t_max: T,
-    ) -> T {
+    pub fn nearest_hits_side_by_side<T: Lane>(&self, rays: &RaysFromOneOrigin<T>) -> T {
+        let t_max = rays.t_max;
         let number = |value: f64| t_max.constant(value);
         // `plane_hit_parameter`: parallel rays get an infinite or NaN
         // quotient, which the range test rejects as the scalar test's
         // zero check does.
-        let t = number(plane_origin_term(origin, self.center, self.normal)) / directions.dot(self.normal);
+        let t = number(plane_origin_term(rays.origin, self.center, self.normal))
+            / rays.directions.dot(self.normal);
         let in_range = T::both(t.greater_than(number(0.0)), t_max.greater_than(t));
-        let point = directions.along_from(origin, t);
+        let point = rays.at(t);
         let (x, y, z) = (
             point.x - number(self.center.x),
             point.y - number(self.center.y),

@@ -12,7 +12,7 @@
 
 use glam::DVec3;
 
-use crate::geometry::lanes::{Lane, VectorLanes};
+use crate::geometry::lanes::{Lane, RaysFromOneOrigin};
 use crate::geometry::math::{difference_of_products, max_abs_component};
 use crate::geometry::quadratic::{QuadraticRoots, quadratic_roots};
 use crate::geometry::ray::{Ray, SurfacePoint, position_error_bound};
@@ -66,21 +66,15 @@ impl HyperboloidSurface {
         }
     }
 
-    /// [`HyperboloidSurface::nearest_hit_distance`] of rays from one
-    /// `origin` in the `directions` lanes, each within `(0, t_max)` of its
-    /// lane: the same operations on the same numbers, so the same bits.
+    /// [`HyperboloidSurface::nearest_hit_distance`] of each ray of
+    /// `rays`: the same operations on the same numbers, so the same bits.
     /// Returns each lane's parameter (infinite for a miss) and the lanes
     /// whose quadratic the lanes do not solve (a vanishing leading
     /// coefficient, a root at zero or a root that overflows), which the
     /// caller must ask the scalar test about.
     #[inline(always)]
-    pub fn nearest_hits_side_by_side<T: Lane>(
-        &self,
-        origin: DVec3,
-        directions: &VectorLanes<T>,
-        t_max: T,
-    ) -> (T, T::Mask) {
-        let (o, d) = (origin, directions);
+    pub fn nearest_hits_side_by_side<T: Lane>(&self, rays: &RaysFromOneOrigin<T>) -> (T, T::Mask) {
+        let (o, d, t_max) = (rays.origin, &rays.directions, rays.t_max);
         let number = |value: f64| t_max.constant(value);
         // (`number` only splats a constant: it needs no CPU features.)
         let s2 = self.slope * self.slope;
