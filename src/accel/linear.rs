@@ -499,8 +499,7 @@ impl LinearScan {
         };
         let zero = dx.constant(0.0);
         // `d.length_squared()` and `v.dot(d)` as glam computes them.
-        let dot_with_directions =
-            |v: DVec3| dx.constant(v.x) * dx + dy.constant(v.y) * dy + dz.constant(v.z) * dz;
+        let directions = VectorLanes { x: dx, y: dy, z: dz };
         let a = dx * dx + dy * dy + dz * dz;
         let a_per_lane = a.to_array();
         let mut nearest: [Nearest; PACKET_RAYS] = [None; PACKET_RAYS];
@@ -508,7 +507,7 @@ impl LinearScan {
         for scanned in &self.spheres {
             let sphere = &scanned.sphere;
             let terms = sphere.origin_terms(origin);
-            let h = dot_with_directions(terms.f);
+            let h = directions.dot(terms.f);
             // The scalar test's two early "miss" answers: from outside
             // and moving away, and the wide-miss check.
             let mut missed = sphere.line_passes_wide(terms.f_squared, a, h).bits();
@@ -550,7 +549,7 @@ impl LinearScan {
                 )
             };
             for plane in &self.planes {
-                let denominator = dot_with_directions(plane.normal);
+                let denominator = directions.dot(plane.normal);
                 let t = dx.constant(plane_origin_term(origin, plane.point, plane.normal)) / denominator;
                 // `plane_hit_parameter_with`'s rule, a parameter within
                 // (0, t_max). (Its "no hit parallel to the plane" needs no
@@ -575,7 +574,6 @@ impl LinearScan {
         // The general list: capped hyperboloids in the lanes, anything
         // else one ray at a time (rendering asks for packets only where
         // every entry is a capped hyperboloid: `intersects_side_by_side`).
-        let directions = VectorLanes { x: dx, y: dy, z: dz };
         for other in &self.others {
             let primitive = &primitives[other.index as usize];
             // Each lane limited by its nearest hit so far, as

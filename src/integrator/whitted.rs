@@ -445,6 +445,7 @@ fn shade_direct<O: TraceObserver>(
     }
     let reflects_direct_light = material.reflects_direct_light(settings.mode.full_phong);
     let draws_soft_shadow_dimensions = settings.mode.shadow && settings.sampling.soft_shadow_rays.is_some();
+    let casts_hard_shadows = settings.mode.shadow && settings.sampling.soft_shadow_rays.is_none();
     if !reflects_direct_light && !draws_soft_shadow_dimensions && !O::ACTIVE {
         // No light adds anything here, and no estimate's random dimension
         // needs passing over: the lights need not be looked at (an
@@ -478,7 +479,7 @@ fn shade_direct<O: TraceObserver>(
         // A hard shadow is tested before the light's response is worked
         // out: where its ray is blocked the term is zero, and the response
         // (with a power for the highlight) is not needed.
-        let hard_shadow = if settings.mode.shadow && settings.sampling.soft_shadow_rays.is_none() {
+        let hard_shadow = if casts_hard_shadows {
             let visibility = hard_shadow_visibility(world, point, side, light, light_index, sampler, counts);
             if visibility.fraction == 0.0 {
                 if O::ACTIVE {
@@ -505,7 +506,7 @@ fn shade_direct<O: TraceObserver>(
         let contribution = light.radiance * emission * response;
         let visibility = match (hard_shadow, settings.sampling.soft_shadow_rays) {
             (Some(visibility), _) => visibility,
-            (None, Some(ray_count)) if settings.mode.shadow => {
+            (None, Some(ray_count)) if draws_soft_shadow_dimensions => {
                 let visibility = soft_shadow_visibility(
                     world,
                     settings,
