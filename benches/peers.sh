@@ -4,6 +4,10 @@
 # both with 2 threads at 640x480, in one run on one machine. Prints render
 # seconds and rays/s for each, and POV-Ray's time over rtx's (the speed-up).
 # rtx's time is its render (after loading); POV-Ray's is its Trace Time.
+# `glass__spp16_filtered` is `glass__spp16` with rtx's default checker
+# filter (over the ray footprint, so two differential rays follow every
+# bounce); the peers, like `glass__spp16`, sample the checker at the hit.
+# Its row shows what that filtering costs; POV-Ray renders the same twin.
 # Each is the fastest of 3 runs. rtx also renders each scene twice on one
 # thread: the last column is its one-thread time over its two-thread time
 # (the fastest of each).
@@ -43,7 +47,7 @@ fi
 fastest() { sort -g | head -n 1; }
 echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx | Mitsuba render s | Mitsuba Mrays/s | rtx / Mitsuba Mrays/s | rtx 1 thread s | rtx 1 thread / 2 threads |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|"
-for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 glass__spp16 hyperboloid__spp16; do
+for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 glass__spp16 glass__spp16_filtered hyperboloid__spp16; do
   rtx_s=() rtx_m=""
   for _ in 1 2 3; do
     line=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx.png" --threads 2)
@@ -75,7 +79,8 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
     ratio=$(awk -v p="$pov_best" -v r="$rtx_best" 'BEGIN { printf "%.2f", p / r }')
   fi
   mitsuba_s="-" mitsuba_rate="-" rate_ratio="-"
-  if [ "$have_mitsuba" = 1 ] && [ "$name" != soft_shadow__spp16 ]; then
+  # (Mitsuba's twin of the filtered glass is glass__spp16's: not run twice.)
+  if [ "$have_mitsuba" = 1 ] && [ "$name" != soft_shadow__spp16 ] && [ "$name" != glass__spp16_filtered ]; then
     # A failing Mitsuba (no LLVM it can use, say) leaves its columns empty
     # instead of ending the table.
     if mitsuba_line=$(python3 benches/mitsuba_whitted.py "$out/$name.json" --threads 2 --repeat 3 | tail -n 1) \

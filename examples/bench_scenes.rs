@@ -150,6 +150,12 @@ struct Scene {
     /// For `many_spheres_N`: N, so the POV-Ray twin can loop instead of
     /// listing every sphere.
     grid: Option<usize>,
+    /// Whether checkers are filtered over the ray footprint (rtx's
+    /// default, ray differentials through every bounce). POV-Ray and
+    /// Mitsuba sample a checker at the hit point, so the twins of the peer
+    /// scenes use `filter: Nearest`, which does the same; the filtered
+    /// variant measures what rtx's default costs.
+    filtered_checker: bool,
 }
 
 const WIDTH: u32 = 640;
@@ -231,6 +237,7 @@ fn scenes(grid_sizes: &[usize]) -> Vec<Scene> {
             objects: room(),
             early_exit: true,
             grid: None,
+            filtered_checker: false,
         });
     }
     for early_exit in [true, false] {
@@ -249,37 +256,41 @@ fn scenes(grid_sizes: &[usize]) -> Vec<Scene> {
             objects: room(),
             early_exit,
             grid: None,
+            filtered_checker: false,
         });
     }
-    all.push(Scene {
-        name: "glass__spp16".to_string(),
-        spp: 16,
-        depth: 8,
-        background: [0.5, 0.7, 1.0],
-        eye: [0.0, 1.6, 5.0],
-        look_at: [0.0, 0.9, 0.0],
-        horizontal_fov: 50.0,
-        lights: vec![point([-3.0, 6.0, 4.0])],
-        objects: vec![
-            Object::Plane {
-                point: [0.0; 3],
-                normal: [0.0, 1.0, 0.0],
-                material: CHECKER,
-            },
-            Object::Sphere {
-                center: [0.0, 1.0, 0.0],
-                radius: 1.0,
-                material: GLASS,
-            },
-            Object::Sphere {
-                center: [-1.8, 0.6, -2.5],
-                radius: 0.6,
-                material: RED,
-            },
-        ],
-        early_exit: true,
-        grid: None,
-    });
+    for filtered_checker in [false, true] {
+        all.push(Scene {
+            name: format!("glass__spp16{}", if filtered_checker { "_filtered" } else { "" }),
+            spp: 16,
+            depth: 8,
+            background: [0.5, 0.7, 1.0],
+            eye: [0.0, 1.6, 5.0],
+            look_at: [0.0, 0.9, 0.0],
+            horizontal_fov: 50.0,
+            lights: vec![point([-3.0, 6.0, 4.0])],
+            objects: vec![
+                Object::Plane {
+                    point: [0.0; 3],
+                    normal: [0.0, 1.0, 0.0],
+                    material: CHECKER,
+                },
+                Object::Sphere {
+                    center: [0.0, 1.0, 0.0],
+                    radius: 1.0,
+                    material: GLASS,
+                },
+                Object::Sphere {
+                    center: [-1.8, 0.6, -2.5],
+                    radius: 0.6,
+                    material: RED,
+                },
+            ],
+            early_exit: true,
+            grid: None,
+            filtered_checker,
+        });
+    }
     all.push(Scene {
         name: "hyperboloid__spp16".to_string(),
         spp: 16,
@@ -304,6 +315,7 @@ fn scenes(grid_sizes: &[usize]) -> Vec<Scene> {
         ],
         early_exit: true,
         grid: None,
+        filtered_checker: false,
     });
     for &n in grid_sizes {
         all.push(Scene {
@@ -318,6 +330,7 @@ fn scenes(grid_sizes: &[usize]) -> Vec<Scene> {
             objects: grid(n),
             early_exit: true,
             grid: Some(n),
+            filtered_checker: false,
         });
     }
     all
@@ -351,7 +364,7 @@ fn materials_of(scene: &Scene) -> Vec<Material> {
     used
 }
 
-fn ron_material(m: &Material) -> String {
+fn ron_material(m: &Material, filtered_checker: bool) -> String {
     let kd = m.diffuse;
     let mut fields = Vec::new();
     if let Some((first, second)) = m.checker {
@@ -359,9 +372,10 @@ fn ron_material(m: &Material) -> String {
         fields.push(format!("ambient: {}", ron_triple([kd; 3])));
         // rtx's colours[0] sits where POV-Ray's second colour does.
         fields.push(format!(
-            "texture: Checker(colors: ({}, {}), scale: 1.0)",
+            "texture: Checker(colors: ({}, {}), scale: 1.0{})",
             ron_triple(second),
-            ron_triple(first)
+            ron_triple(first),
+            if filtered_checker { "" } else { ", filter: Nearest" }
         ));
     } else {
         let c = m.color.map(|x| x * kd);
@@ -424,7 +438,7 @@ fn ron_scene(scene: &Scene) -> String {
     );
     let _ = writeln!(text, "    materials: {{");
     for m in &materials {
-        let _ = writeln!(text, "        {},", ron_material(m));
+        let _ = writeln!(text, "        {},", ron_material(m, scene.filtered_checker));
     }
     let _ = writeln!(text, "    }},");
     let _ = writeln!(text, "    lights: [");
