@@ -142,15 +142,98 @@ fn unit_from_u32(bits: u32) -> f64 {
 /// [0, 1)^2. A single sample sits at the pixel centre (no anti-aliasing).
 #[inline(always)]
 pub fn pixel_sample(kind: SamplerKind, key: &SampleKey, count: u32) -> DVec2 {
-    if count <= 1 {
-        return DVec2::splat(0.5);
+    PixelSamplePattern::new(kind, key, count).position(key)
+}
+
+/// The sample positions of one pixel, with what they share worked out
+/// once for the pixel instead of once per sample: the grid's side (with
+/// cells by shift and mask, and an exact scale, where it is a power of
+/// two), the N-rooks shuffle seed or the Sobol scramble seed. A pixel of
+/// 16 samples would otherwise take an integer square root and two integer
+/// and two floating-point divisions per sample. [`PixelSamplePattern::position`]
+/// gives the bits [`pixel_sample`] gives.
+#[derive(Clone, Copy, Debug)]
+pub struct PixelSamplePattern {
+    count: u32,
+    layout: PatternLayout,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum PatternLayout {
+    /// One sample: the pixel centre.
+    Centre,
+    /// A `side` x `side` grid; `log2_side` when `side` is a power of two.
+    Grid { side: u32, log2_side: Option<u32> },
+    /// N-rooks with the pixel's column shuffle.
+    Rooks { shuffle_seed: u32 },
+    /// Owen-scrambled Sobol with the pixel's seed.
+    Sobol { pixel_seed: u64 },
+}
+
+impl PixelSamplePattern {
+    /// The pattern of `count` samples of `kind` for the pixel of `key` (any
+    /// of its samples' keys: only the pixel's part of it is read).
+    #[inline(always)]
+    pub fn new(kind: SamplerKind, key: &SampleKey, count: u32) -> PixelSamplePattern {
+        let pixel_seed = || key.with_sample(u32::MAX).hash(0);
+        let layout = if count <= 1 {
+            PatternLayout::Centre
+        } else {
+            match kind {
+                SamplerKind::Stratified => {
+                    let side = integer_sqrt(count);
+                    if side * side == count {
+                        PatternLayout::Grid {
+                            side,
+                            log2_side: side.is_power_of_two().then(|| side.trailing_zeros()),
+                        }
+                    } else {
+                        PatternLayout::Rooks {
+                            shuffle_seed: pixel_seed() as u32,
+                        }
+                    }
+                }
+                SamplerKind::Sobol => PatternLayout::Sobol {
+                    pixel_seed: pixel_seed(),
+                },
+            }
+        };
+        PixelSamplePattern { count, layout }
     }
-    match kind {
-        SamplerKind::Stratified => stratified_sample(key, count),
-        SamplerKind::Sobol => {
-            let pixel_seed = key.with_sample(u32::MAX).hash(0);
-            let index = owen_scramble(key.sample, pixel_seed as u32);
-            sobol_owen_2d(index, (pixel_seed >> 32) as u32)
+
+    /// The position of sample `key.sample` inside the pixel, in [0, 1)^2.
+    #[inline(always)]
+    pub fn position(&self, key: &SampleKey) -> DVec2 {
+        match self.layout {
+            PatternLayout::Centre => DVec2::splat(0.5),
+            PatternLayout::Grid { side, log2_side } => {
+                let jitter = DVec2::new(key.uniform(0), key.uniform(1));
+                match log2_side {
+                    // Dividing by a power of two is multiplying by its
+                    // reciprocal, exactly: the same bits as below.
+                    Some(log2) => {
+                        let cell =
+                            DVec2::new(f64::from(key.sample & (side - 1)), f64::from(key.sample >> log2));
+                        (cell + jitter) * (1.0 / f64::from(side))
+                    }
+                    None => {
+                        let cell = DVec2::new(f64::from(key.sample % side), f64::from(key.sample / side));
+                        (cell + jitter) / f64::from(side)
+                    }
+                }
+            }
+            PatternLayout::Rooks { shuffle_seed } => {
+                let jitter = DVec2::new(key.uniform(0), key.uniform(1));
+                let column = permute(key.sample, self.count, shuffle_seed);
+                DVec2::new(
+                    (f64::from(column) + jitter.x) / f64::from(self.count),
+                    (f64::from(key.sample) + jitter.y) / f64::from(self.count),
+                )
+            }
+            PatternLayout::Sobol { pixel_seed } => {
+                let index = owen_scramble(key.sample, pixel_seed as u32);
+                sobol_owen_2d(index, (pixel_seed >> 32) as u32)
+            }
         }
     }
 }
@@ -220,25 +303,6 @@ pub fn replicate_pixel_sample(
                 )
             }
         }
-    }
-}
-
-/// One jittered sample in cell `sample` of a k x k grid when `count = k^2`,
-/// otherwise N-rooks: row `sample`, column given by a shuffle of the rows.
-#[inline(always)]
-pub fn stratified_sample(key: &SampleKey, count: u32) -> DVec2 {
-    let jitter = DVec2::new(key.uniform(0), key.uniform(1));
-    let side = integer_sqrt(count);
-    if side * side == count {
-        let cell = DVec2::new(f64::from(key.sample % side), f64::from(key.sample / side));
-        (cell + jitter) / f64::from(side)
-    } else {
-        let shuffle_seed = key.with_sample(u32::MAX).hash(0) as u32;
-        let column = permute(key.sample, count, shuffle_seed);
-        DVec2::new(
-            (f64::from(column) + jitter.x) / f64::from(count),
-            (f64::from(key.sample) + jitter.y) / f64::from(count),
-        )
     }
 }
 
@@ -562,6 +626,48 @@ mod tests {
 
     fn key(sample: u32) -> SampleKey {
         SampleKey::new(7, 12, 34, sample)
+    }
+
+    /// The per-sample arithmetic of the report's stratified sampler, as
+    /// written before the pixel's share was worked out once: the pattern
+    /// must give these bits, on the shift-and-scale path of power-of-two
+    /// grids too.
+    fn stratified_reference(key: &SampleKey, count: u32) -> DVec2 {
+        let jitter = DVec2::new(key.uniform(0), key.uniform(1));
+        let side = integer_sqrt(count);
+        if side * side == count {
+            let cell = DVec2::new(f64::from(key.sample % side), f64::from(key.sample / side));
+            (cell + jitter) / f64::from(side)
+        } else {
+            let shuffle_seed = key.with_sample(u32::MAX).hash(0) as u32;
+            let column = permute(key.sample, count, shuffle_seed);
+            DVec2::new(
+                (f64::from(column) + jitter.x) / f64::from(count),
+                (f64::from(key.sample) + jitter.y) / f64::from(count),
+            )
+        }
+    }
+
+    #[test]
+    fn pixel_pattern_gives_the_per_sample_formulas_bits() {
+        for count in [2, 4, 5, 9, 16, 36, 64, 256, 4096] {
+            for (x, y) in [(0, 0), (12, 34), (639, 479)] {
+                let pixel = SampleKey::new(7, x, y, 0);
+                let pattern = PixelSamplePattern::new(SamplerKind::Stratified, &pixel, count);
+                for sample in 0..count {
+                    let key = pixel.with_sample(sample);
+                    let got = pattern.position(&key);
+                    let want = stratified_reference(&key, count);
+                    assert_eq!(got.x.to_bits(), want.x.to_bits(), "count {count} sample {sample}");
+                    assert_eq!(got.y.to_bits(), want.y.to_bits(), "count {count} sample {sample}");
+                }
+            }
+        }
+        let key = key(3);
+        assert_eq!(
+            PixelSamplePattern::new(SamplerKind::Stratified, &key, 1).position(&key),
+            DVec2::splat(0.5)
+        );
     }
 
     #[test]

@@ -31,7 +31,7 @@ use crate::geometry::ray::Ray;
 use crate::integrator::{
     NoObserver, RayCounts, TraceObserver, TraceScratch, trace_camera_ray_with_first_hit,
 };
-use crate::sampling::{ReplicateSample, SampleKey, pixel_sample, replicate_pixel_sample};
+use crate::sampling::{PixelSamplePattern, ReplicateSample, SampleKey, replicate_pixel_sample};
 use crate::world::World;
 
 /// A rectangle of pixels of the full image.
@@ -704,22 +704,19 @@ fn trace_pixel_samples<O: TraceObserver>(
 
 /// The samples of [`single_set_pixel`], with Welford's running mean and
 /// sum of squared deviations of their colours.
-struct SingleSet<'a> {
+struct SingleSet {
     pixel_key: SampleKey,
-    settings: &'a RenderSettings,
-    count: u32,
+    /// Where the pixel's samples lie.
+    pattern: PixelSamplePattern,
     mean: Color,
     squared_deviations: Color,
 }
 
-impl PixelSamples for SingleSet<'_> {
+impl PixelSamples for SingleSet {
     #[inline(always)]
     fn key_and_offset(&self, number: u32) -> (SampleKey, glam::DVec2) {
         let key = self.pixel_key.with_sample(number);
-        (
-            key,
-            pixel_sample(self.settings.sampling.sampler, &key, self.count),
-        )
+        (key, self.pattern.position(&key))
     }
 
     #[inline(always)]
@@ -746,10 +743,10 @@ fn single_set_pixel<O: TraceObserver>(
 ) -> PixelEstimate {
     let count = settings.sampling.samples_per_pixel.max(1);
     let spacing = differential_spacing(count);
+    let pixel_key = SampleKey::new(settings.seed, x, y, 0);
     let mut set = SingleSet {
-        pixel_key: SampleKey::new(settings.seed, x, y, 0),
-        settings,
-        count,
+        pixel_key,
+        pattern: PixelSamplePattern::new(settings.sampling.sampler, &pixel_key, count),
         mean: Color::ZERO,
         squared_deviations: Color::ZERO,
     };
