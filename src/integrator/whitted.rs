@@ -130,14 +130,52 @@ struct PendingRay {
     extinction: Color,
     /// The dielectric solids enclosing the ray.
     media: MediumStack,
-    /// The ray's neighbours, when the world filters textures by footprint.
-    differential: Option<RayDifferential>,
+}
+
+/// The rays waiting to be traced (a stack), with their differentials on a
+/// stack of their own that only a world filtering textures by footprint
+/// fills: a ray is copied onto the list and off it again, and elsewhere
+/// the 104 bytes of an absent differential would be copied with it.
+#[derive(Debug, Default)]
+struct WorkList {
+    rays: Vec<PendingRay>,
+    /// When the world tracks differentials, one per ray of `rays`, in the
+    /// same order; empty otherwise.
+    differentials: Vec<Option<RayDifferential>>,
+    tracks_differentials: bool,
+}
+
+impl WorkList {
+    fn reset(&mut self, tracks_differentials: bool) {
+        self.rays.clear();
+        self.differentials.clear();
+        self.tracks_differentials = tracks_differentials;
+    }
+
+    #[inline(always)]
+    fn push(&mut self, ray: PendingRay, differential: Option<RayDifferential>) {
+        self.rays.push(ray);
+        if self.tracks_differentials {
+            self.differentials.push(differential);
+        }
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(PendingRay, Option<RayDifferential>)> {
+        let ray = self.rays.pop()?;
+        let differential = if self.tracks_differentials {
+            self.differentials.pop().flatten()
+        } else {
+            None
+        };
+        Some((ray, differential))
+    }
 }
 
 /// Per-thread memory of the tracer, reused from ray to ray.
 #[derive(Debug, Default)]
 pub struct TraceScratch {
-    pending: Vec<PendingRay>,
+    pending: WorkList,
     /// Variance of the last camera ray's colour that comes from soft-shadow
     /// estimates (per channel), for the noise estimate at one sample per
     /// pixel.
@@ -223,7 +261,7 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
 ) -> Color {
     scratch.shadow_hints.resize(world.lights.len(), None);
     let pending = &mut scratch.pending;
-    pending.clear();
+    pending.reset(world.needs_footprints);
     let mut tracer = RayTracer {
         world,
         settings,
@@ -247,13 +285,13 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
             kind: RayKind::Camera,
             extinction: Color::ZERO,
             media: MediumStack::default(),
-            differential,
         },
+        differential.as_ref(),
         known_first_hit,
         pending,
     );
-    while let Some(current) = pending.pop() {
-        tracer.trace(&current, None, pending);
+    while let Some((current, differential)) = pending.pop() {
+        tracer.trace(&current, differential.as_ref(), None, pending);
     }
     scratch.shadow_variance = tracer.shadow_variance;
     tracer.total
@@ -285,8 +323,9 @@ impl<O: TraceObserver> RayTracer<'_, O> {
     fn trace(
         &mut self,
         current: &PendingRay,
+        differential: Option<&RayDifferential>,
         known_first_hit: Option<Option<(f64, u32, u32)>>,
-        pending: &mut Vec<PendingRay>,
+        pending: &mut WorkList,
     ) {
         let RayTracer {
             world, settings, key, ..
@@ -322,11 +361,8 @@ impl<O: TraceObserver> RayTracer<'_, O> {
         if O::ACTIVE {
             self.observer.ray_hit(&hit, weight);
         }
-        let offsets = current
-            .differential
-            .as_ref()
-            .and_then(|d| differentials::offset_hits(world, &hit, d));
-        if let Some(continued) = past_false_interface(world, &hit, current, weight, offsets.as_ref()) {
+        let offsets = differential.and_then(|d| differentials::offset_hits(world, &hit, d));
+        if let Some(continued) = past_false_interface(world, &hit, current, weight) {
             if O::ACTIVE {
                 self.observer.passed_false_interface();
             }
@@ -334,7 +370,7 @@ impl<O: TraceObserver> RayTracer<'_, O> {
                 self.observer
                     .ray_queued(continued.kind, Color::ONE, continued.weight, true);
             }
-            pending.push(continued);
+            pending.push(continued, passed_through(differential, offsets.as_ref()));
             return;
         }
         let mut sampler = ShadowSampler {
@@ -377,6 +413,7 @@ impl<O: TraceObserver> RayTracer<'_, O> {
                 settings,
                 &hit,
                 current,
+                differential,
                 weight,
                 material,
                 offsets.as_ref(),
@@ -785,7 +822,6 @@ fn past_false_interface(
     hit: &SurfaceHit,
     current: &PendingRay,
     weight: Color,
-    offsets: Option<&OffsetHits>,
 ) -> Option<PendingRay> {
     // A ray in air (every camera ray) is inside no medium to leave.
     if current.media.is_air() {
@@ -808,7 +844,6 @@ fn past_false_interface(
         weight,
         extinction: medium_absorption(world, &media),
         media,
-        differential: passed_through(current.differential.as_ref(), offsets),
         ..*current
     })
 }
@@ -848,11 +883,12 @@ struct SecondaryRays<'a, O: TraceObserver> {
     world: &'a World,
     hit: &'a SurfaceHit,
     parent: &'a PendingRay,
+    parent_differential: Option<&'a RayDifferential>,
     /// The parent's weight at the hit (with the segment's attenuation).
     weight: Color,
     offsets: Option<&'a OffsetHits>,
     facing_at_hit: DVec3,
-    pending: &'a mut Vec<PendingRay>,
+    pending: &'a mut WorkList,
     observer: &'a mut O,
 }
 
@@ -878,22 +914,25 @@ impl<O: TraceObserver> SecondaryRays<'_, O> {
         }
         if queued {
             let facing_at_hit = self.facing_at_hit;
-            self.pending.push(PendingRay {
-                ray: self.hit.point.spawn_ray(new_direction),
-                weight,
-                depth: self.parent.depth + 1,
-                kind,
-                extinction: medium_absorption(self.world, &media) + Color::splat(falloff),
-                media,
-                differential: match (self.parent.differential.as_ref(), self.offsets) {
-                    (Some(d), Some(o)) => match bend {
-                        Bend::Reflected => Some(differentials::reflected(d, o, facing_at_hit)),
-                        Bend::Refracted(eta) => differentials::refracted(d, o, facing_at_hit, eta),
-                        Bend::Straight => Some(differentials::passed_through(d, o)),
-                    },
-                    _ => None,
+            let differential = match (self.parent_differential, self.offsets) {
+                (Some(d), Some(o)) => match bend {
+                    Bend::Reflected => Some(differentials::reflected(d, o, facing_at_hit)),
+                    Bend::Refracted(eta) => differentials::refracted(d, o, facing_at_hit, eta),
+                    Bend::Straight => Some(differentials::passed_through(d, o)),
                 },
-            });
+                _ => None,
+            };
+            self.pending.push(
+                PendingRay {
+                    ray: self.hit.point.spawn_ray(new_direction),
+                    weight,
+                    depth: self.parent.depth + 1,
+                    kind,
+                    extinction: medium_absorption(self.world, &media) + Color::splat(falloff),
+                    media,
+                },
+                differential,
+            );
         }
     }
 }
@@ -905,10 +944,11 @@ fn spawn_secondary_rays<O: TraceObserver>(
     settings: &RenderSettings,
     hit: &SurfaceHit,
     parent: &PendingRay,
+    parent_differential: Option<&RayDifferential>,
     weight: Color,
     material: &Material,
     offsets: Option<&OffsetHits>,
-    pending: &mut Vec<PendingRay>,
+    pending: &mut WorkList,
     observer: &mut O,
 ) {
     let direction = parent.ray.direction;
@@ -917,6 +957,7 @@ fn spawn_secondary_rays<O: TraceObserver>(
         world,
         hit,
         parent,
+        parent_differential,
         weight,
         offsets,
         facing_at_hit,
