@@ -8,9 +8,9 @@
 # filter (over the ray footprint, so two differential rays follow every
 # bounce); the peers, like `glass__spp16`, sample the checker at the hit.
 # Its row shows what that filtering costs; POV-Ray renders the same twin.
-# Each is the fastest of 3 runs. rtx also renders each scene twice on one
-# thread: the last column is its one-thread time over its two-thread time
-# (the fastest of each).
+# Each is the fastest of 3 runs, rtx's and POV-Ray's taking turns. rtx
+# also renders each scene twice on one thread: the last column is its
+# one-thread time over its two-thread time (the fastest of each).
 #
 # Mitsuba 3, when Python can import it, renders the same scenes too
 # (benches/mitsuba_whitted.py, a Whitted integrator that counts its rays;
@@ -48,11 +48,21 @@ fastest() { sort -g | head -n 1; }
 echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx | Mitsuba render s | Mitsuba Mrays/s | rtx / Mitsuba Mrays/s | rtx 1 thread s | rtx 1 thread / 2 threads |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|"
 for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 glass__spp16 glass__spp16_filtered hyperboloid__spp16; do
-  rtx_s=() rtx_m=""
+  aa=()
+  case $name in *spp16*) aa=(+A0.0 +AM1 +R4 +J1.0) ;; esac
+  # rtx and POV-Ray take turns, so that both meet the shared machine in
+  # the same state (on a busy VM its speed drifts by tens of percent over
+  # a minute).
+  rtx_s=() rtx_m="" pov_s=()
   for _ in 1 2 3; do
     line=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx.png" --threads 2)
     rtx_s+=("$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' <<< "$line")")
     rtx_m=$(sed -E 's|.* ([0-9.]+) Mrays/s.*|\1|' <<< "$line")
+    if [ "$have_povray" = 1 ]; then
+      log=$(povray "+I$out/$name.pov" "+O$out/$name.pov.png" +FN +W640 +H480 -D +WT2 File_Gamma=1.0 "${aa[@]}" 2>&1)
+      pov_s+=("$(grep 'Trace Time' <<< "$log" | sed -E 's/.*\(([0-9.]+) seconds\).*/\1/')")
+      pov_rays=$(grep -E '^Rays:' <<< "$log" | awk '{ print $2 }')
+    fi
   done
   rtx_best=$(printf '%s\n' "${rtx_s[@]}" | fastest)
   one_s=()
@@ -66,14 +76,6 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
   rtx_rate=$(awk -v r="$rays" -v s="$rtx_best" 'BEGIN { printf "%.2f", r / s }')
   pov_best="-" pov_rate="-" ratio="-"
   if [ "$have_povray" = 1 ]; then
-    aa=()
-    case $name in *spp16*) aa=(+A0.0 +AM1 +R4 +J1.0) ;; esac
-    pov_s=()
-    for _ in 1 2 3; do
-      log=$(povray "+I$out/$name.pov" "+O$out/$name.pov.png" +FN +W640 +H480 -D +WT2 File_Gamma=1.0 "${aa[@]}" 2>&1)
-      pov_s+=("$(grep 'Trace Time' <<< "$log" | sed -E 's/.*\(([0-9.]+) seconds\).*/\1/')")
-      pov_rays=$(grep -E '^Rays:' <<< "$log" | awk '{ print $2 }')
-    done
     pov_best=$(printf '%s\n' "${pov_s[@]}" | fastest)
     pov_rate=$(awk -v r="$pov_rays" -v s="$pov_best" 'BEGIN { printf "%.2f", r / s / 1e6 }')
     ratio=$(awk -v p="$pov_best" -v r="$rtx_best" 'BEGIN { printf "%.2f", p / r }')
