@@ -175,7 +175,9 @@ impl PixelSamplePattern {
     /// of its samples' keys: only the pixel's part of it is read).
     #[inline(always)]
     pub fn new(kind: SamplerKind, key: &SampleKey, count: u32) -> PixelSamplePattern {
-        let pixel_seed = || key.with_sample(u32::MAX).hash(0);
+        // `if`s and a function rather than closures: this runs in the
+        // CPU-specific pixel loop, where a closure left out of line would
+        // lack its features (docs/performance.md).
         let layout = if count <= 1 {
             PatternLayout::Centre
         } else {
@@ -183,18 +185,20 @@ impl PixelSamplePattern {
                 SamplerKind::Stratified => {
                     let side = integer_sqrt(count);
                     if side * side == count {
-                        PatternLayout::Grid {
-                            side,
-                            log2_side: side.is_power_of_two().then(|| side.trailing_zeros()),
-                        }
+                        let log2_side = if side.is_power_of_two() {
+                            Some(side.trailing_zeros())
+                        } else {
+                            None
+                        };
+                        PatternLayout::Grid { side, log2_side }
                     } else {
                         PatternLayout::Rooks {
-                            shuffle_seed: pixel_seed() as u32,
+                            shuffle_seed: pixel_seed(key) as u32,
                         }
                     }
                 }
                 SamplerKind::Sobol => PatternLayout::Sobol {
-                    pixel_seed: pixel_seed(),
+                    pixel_seed: pixel_seed(key),
                 },
             }
         };
@@ -216,19 +220,12 @@ impl PixelSamplePattern {
                             DVec2::new(f64::from(key.sample & (side - 1)), f64::from(key.sample >> log2));
                         (cell + jitter) * (1.0 / f64::from(side))
                     }
-                    None => {
-                        let cell = DVec2::new(f64::from(key.sample % side), f64::from(key.sample / side));
-                        (cell + jitter) / f64::from(side)
-                    }
+                    None => grid_position(key.sample, side, jitter),
                 }
             }
             PatternLayout::Rooks { shuffle_seed } => {
                 let jitter = DVec2::new(key.uniform(0), key.uniform(1));
-                let column = permute(key.sample, self.count, shuffle_seed);
-                DVec2::new(
-                    (f64::from(column) + jitter.x) / f64::from(self.count),
-                    (f64::from(key.sample) + jitter.y) / f64::from(self.count),
-                )
+                rooks_position(key.sample, self.count, shuffle_seed, jitter)
             }
             PatternLayout::Sobol { pixel_seed } => {
                 let index = owen_scramble(key.sample, pixel_seed as u32);
@@ -236,6 +233,32 @@ impl PixelSamplePattern {
             }
         }
     }
+}
+
+/// The seed a pixel's shuffle or scramble derives from (sample numbers
+/// from `u32::MAX` down name seeds, see [`replicate_pixel_sample`]).
+#[inline(always)]
+fn pixel_seed(key: &SampleKey) -> u64 {
+    key.with_sample(u32::MAX).hash(0)
+}
+
+/// Point `index` of a `side` x `side` jittered grid: its cell plus
+/// `jitter`, scaled to [0, 1)^2.
+#[inline(always)]
+fn grid_position(index: u32, side: u32, jitter: DVec2) -> DVec2 {
+    let cell = DVec2::new(f64::from(index % side), f64::from(index / side));
+    (cell + jitter) / f64::from(side)
+}
+
+/// Point `index` of `count` N-rooks points: row `index`, its column from
+/// the shuffle `shuffle_seed` selects, plus `jitter`, scaled to [0, 1)^2.
+#[inline(always)]
+fn rooks_position(index: u32, count: u32, shuffle_seed: u32, jitter: DVec2) -> DVec2 {
+    let column = permute(index, count, shuffle_seed);
+    DVec2::new(
+        (f64::from(column) + jitter.x) / f64::from(count),
+        (f64::from(index) + jitter.y) / f64::from(count),
+    )
 }
 
 /// Which replicate a pixel sample belongs to, and its index inside it.
@@ -293,14 +316,9 @@ pub fn replicate_pixel_sample(
             let jitter = DVec2::new(key.uniform(0), key.uniform(1));
             let side = integer_sqrt(replicate_size);
             if side * side == replicate_size {
-                let cell = DVec2::new(f64::from(point.index % side), f64::from(point.index / side));
-                (cell + jitter) / f64::from(side)
+                grid_position(point.index, side, jitter)
             } else {
-                let column = permute(point.index, replicate_size, replicate_seed as u32);
-                DVec2::new(
-                    (f64::from(column) + jitter.x) / f64::from(replicate_size),
-                    (f64::from(point.index) + jitter.y) / f64::from(replicate_size),
-                )
+                rooks_position(point.index, replicate_size, replicate_seed as u32, jitter)
             }
         }
     }
