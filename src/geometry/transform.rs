@@ -20,6 +20,9 @@ pub struct Transform {
     normal_world_from_object: DMat3,
     /// Infinity norm of the linear part: how much it can magnify an error.
     magnification: f64,
+    /// An upper bound on how much the linear part can stretch a vector
+    /// (see [`largest_stretch_bound`]).
+    largest_stretch: f64,
 }
 
 impl Transform {
@@ -47,6 +50,7 @@ impl Transform {
             object_from_world,
             normal_world_from_object,
             magnification,
+            largest_stretch: largest_stretch_bound(linear),
         })
     }
 
@@ -100,11 +104,10 @@ impl Transform {
     }
 
     /// An upper bound on the world-space length of an object-space vector
-    /// of length `length` (the linear part's Frobenius norm bounds its
-    /// largest stretch).
+    /// of length `length`: `length` times [`largest_stretch_bound`] of the
+    /// linear part.
     pub fn length_bound_to_world(&self, length: f64) -> f64 {
-        let m = self.world_from_object.matrix3;
-        length * (m.x_axis.length_squared() + m.y_axis.length_squared() + m.z_axis.length_squared()).sqrt()
+        length * self.largest_stretch
     }
 
     /// The world-space error bound of a point mapped from object space: the
@@ -116,9 +119,68 @@ impl Transform {
     }
 }
 
+/// An upper bound on the largest factor by which `linear` stretches a
+/// vector (its spectral norm, the square root of the largest eigenvalue of
+/// `linearᵀ linear`): the square root of that matrix's largest absolute row
+/// sum (Gershgorin's bound on its eigenvalues), or the Frobenius norm where
+/// that is smaller, each padded for its rounding.
+///
+/// Bounding spheres of transformed shapes are this much larger than the
+/// object-space sphere, so the bound decides how many rays pass a cheap
+/// bound test only to miss the exact one. For any rotation times a scale
+/// `linearᵀ linear` is diagonal and the bound is exact: 1 for a pure
+/// translation, where the Frobenius norm alone says sqrt 3 and so makes
+/// the sphere 5.2 times the volume it needs.
+pub fn largest_stretch_bound(linear: DMat3) -> f64 {
+    let gram = linear.transpose() * linear;
+    let largest_row_sum = [gram.row(0), gram.row(1), gram.row(2)]
+        .iter()
+        .map(|row| row.abs().element_sum())
+        .fold(0.0, f64::max);
+    let frobenius_squared =
+        linear.x_axis.length_squared() + linear.y_axis.length_squared() + linear.z_axis.length_squared();
+    // Each entry of either sum is a sum of at most nine products, its
+    // rounding a few units in the last place of the whole; 16 covers it.
+    let padding = 1.0 + 16.0 * f64::EPSILON;
+    (largest_row_sum.min(frobenius_squared) * padding).sqrt() * padding
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stretch_bound_is_exact_for_rotation_scale_and_never_below_a_stretch() {
+        let translation =
+            Transform::from_scale_rotation_translation(DVec3::ONE, DVec3::ZERO, DVec3::new(0.0, 1.0, 0.0))
+                .expect("non-singular");
+        assert!((translation.length_bound_to_world(1.5) - 1.5).abs() < 1e-14);
+        let rotated_scaled = Transform::from_scale_rotation_translation(
+            DVec3::new(0.5, 3.0, 2.0),
+            DVec3::new(10.0, 20.0, 30.0),
+            DVec3::new(1.0, 2.0, 3.0),
+        )
+        .expect("non-singular");
+        assert!((rotated_scaled.length_bound_to_world(1.0) - 3.0).abs() < 1e-12);
+        // A shear, where the bound is not exact: it must still hold for
+        // every direction, including the most stretched one.
+        let sheared = DMat3::from_cols(
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(2.0, 1.0, 0.0),
+            DVec3::new(0.0, -3.0, 0.5),
+        );
+        let bound = largest_stretch_bound(sheared);
+        let mut uniforms = crate::geometry::shapes::test_support::signed_uniforms(7);
+        let mut largest: f64 = 0.0;
+        for _ in 0..20_000 {
+            let direction = DVec3::new(uniforms(), uniforms(), uniforms());
+            if let Some(unit) = direction.try_normalize() {
+                largest = largest.max((sheared * unit).length());
+            }
+        }
+        assert!(largest <= bound, "{largest} > {bound}");
+        assert!(bound < 1.2 * largest, "{bound} is far from the stretch {largest}");
+    }
 
     #[test]
     fn zero_scale_is_singular() {
