@@ -489,99 +489,184 @@ fn shade_direct<O: TraceObserver>(
         // observer still hears why each adds nothing).
         return color;
     }
-    for (light_index, light) in world.lights.iter().enumerate() {
-        let (light_direction, emission) = match light_towards_side(point, side, light) {
-            Ok(seen) => seen,
-            Err(outcome) => {
-                if O::ACTIVE {
-                    observer.light_term(light_index, outcome, Color::ZERO);
-                }
-                continue;
+    // Two loops, one per kind of shadow, each with its kind fixed in the
+    // inlined term: with one loop, the optimiser prepared the soft-shadow
+    // estimate's loop-invariant state (a hundred-odd instructions) before
+    // the loop on every shading point, hard-shadowed scenes included.
+    let lit = LitPoint {
+        point,
+        side,
+        normal,
+        to_viewer,
+        material,
+        reflects_direct_light,
+    };
+    if casts_hard_shadows {
+        for (light_index, light) in world.lights.iter().enumerate() {
+            if let Some(term) = light_term(
+                world,
+                settings,
+                &lit,
+                light_index,
+                light,
+                true,
+                false,
+                sampler,
+                counts,
+                observer,
+            ) {
+                color += term;
             }
-        };
-        if !reflects_direct_light {
-            // The term is zero (a black material's response is zero, and
-            // so is any visibility times it): no shadow ray. The random
-            // dimension a soft-shadow estimate would have taken is passed
-            // over, so the estimates after this one draw the numbers they
-            // always drew, and the image is the one the rays would give.
-            if draws_soft_shadow_dimensions {
-                *sampler.next_dimension += 1;
-            }
-            if O::ACTIVE {
-                observer.light_term(light_index, LightOutcome::NoDirectResponse, Color::ZERO);
-            }
-            continue;
         }
-        // A hard shadow is tested before the light's response is worked
-        // out: where its ray is blocked the term is zero, and the response
-        // (with a power for the highlight) is not needed.
-        let hard_shadow = if casts_hard_shadows {
-            let visibility = hard_shadow_visibility(world, point, side, light, light_index, sampler, counts);
+    } else {
+        for (light_index, light) in world.lights.iter().enumerate() {
+            if let Some(term) = light_term(
+                world,
+                settings,
+                &lit,
+                light_index,
+                light,
+                false,
+                draws_soft_shadow_dimensions,
+                sampler,
+                counts,
+                observer,
+            ) {
+                color += term;
+            }
+        }
+    }
+    color
+}
+
+/// What [`light_term`] reads about the shading point.
+struct LitPoint<'a> {
+    point: &'a SurfacePoint,
+    /// The geometric normal on the side the ray arrived from.
+    side: DVec3,
+    /// The shading normal on that side.
+    normal: DVec3,
+    to_viewer: DVec3,
+    material: &'a Material,
+    reflects_direct_light: bool,
+}
+
+/// One light's term at a shading point (its contribution times its
+/// visibility), or `None` where it adds nothing; adds the term's variance
+/// to `sampler`. `casts_hard_shadows` and `draws_soft_shadow_dimensions`
+/// are the render's shadow kind, passed as constants by [`shade_direct`].
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn light_term<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    lit: &LitPoint,
+    light_index: usize,
+    light: &Light,
+    casts_hard_shadows: bool,
+    draws_soft_shadow_dimensions: bool,
+    sampler: &mut ShadowSampler,
+    counts: &mut RayCounts,
+    observer: &mut O,
+) -> Option<Color> {
+    let LitPoint {
+        point,
+        side,
+        normal,
+        to_viewer,
+        material,
+        reflects_direct_light,
+    } = *lit;
+    let (light_direction, emission) = match light_towards_side(point, side, light) {
+        Ok(seen) => seen,
+        Err(outcome) => {
+            if O::ACTIVE {
+                observer.light_term(light_index, outcome, Color::ZERO);
+            }
+            return None;
+        }
+    };
+    if !reflects_direct_light {
+        // The term is zero (a black material's response is zero, and
+        // so is any visibility times it): no shadow ray. The random
+        // dimension a soft-shadow estimate would have taken is passed
+        // over, so the estimates after this one draw the numbers they
+        // always drew, and the image is the one the rays would give.
+        if draws_soft_shadow_dimensions {
+            *sampler.next_dimension += 1;
+        }
+        if O::ACTIVE {
+            observer.light_term(light_index, LightOutcome::NoDirectResponse, Color::ZERO);
+        }
+        return None;
+    }
+    // A hard shadow is tested before the light's response is worked
+    // out: where its ray is blocked the term is zero, and the response
+    // (with a power for the highlight) is not needed.
+    let hard_shadow = if casts_hard_shadows {
+        let visibility = hard_shadow_visibility(world, point, side, light, light_index, sampler, counts);
+        if visibility.fraction == 0.0 {
+            if O::ACTIVE {
+                observer.light_term(light_index, tested(&visibility), Color::ZERO);
+            }
+            return None;
+        }
+        Some(visibility)
+    } else {
+        None
+    };
+    let cos_light = normal.dot(light_direction).max(0.0);
+    let mut response = material.diffuse * cos_light;
+    if settings.mode.full_phong && material.specular != Color::ZERO {
+        let mirrored = normal * (2.0 * cos_light) - light_direction;
+        let cos_highlight = mirrored.dot(to_viewer);
+        if cos_highlight > 0.0 {
+            // Weighted by n.l like the diffuse term, so a highlight fades
+            // out as the light reaches the horizon instead of switching
+            // off there at full strength.
+            response += material.specular * (cos_highlight.powf(material.shininess) * cos_light);
+        }
+    }
+    let contribution = light.radiance * emission * response;
+    let visibility = match (hard_shadow, settings.sampling.soft_shadow_rays) {
+        (Some(visibility), _) => visibility,
+        (None, Some(ray_count)) if draws_soft_shadow_dimensions => {
+            let visibility = soft_shadow_visibility(
+                world,
+                settings,
+                point,
+                side,
+                light,
+                light_index,
+                light_direction,
+                ray_count,
+                contribution,
+                sampler,
+                counts,
+            );
             if visibility.fraction == 0.0 {
                 if O::ACTIVE {
                     observer.light_term(light_index, tested(&visibility), Color::ZERO);
                 }
-                continue;
+                return None;
             }
-            Some(visibility)
-        } else {
-            None
-        };
-        let cos_light = normal.dot(light_direction).max(0.0);
-        let mut response = material.diffuse * cos_light;
-        if settings.mode.full_phong && material.specular != Color::ZERO {
-            let mirrored = normal * (2.0 * cos_light) - light_direction;
-            let cos_highlight = mirrored.dot(to_viewer);
-            if cos_highlight > 0.0 {
-                // Weighted by n.l like the diffuse term, so a highlight fades
-                // out as the light reaches the horizon instead of switching
-                // off there at full strength.
-                response += material.specular * (cos_highlight.powf(material.shininess) * cos_light);
-            }
+            visibility
         }
-        let contribution = light.radiance * emission * response;
-        let visibility = match (hard_shadow, settings.sampling.soft_shadow_rays) {
-            (Some(visibility), _) => visibility,
-            (None, Some(ray_count)) if draws_soft_shadow_dimensions => {
-                let visibility = soft_shadow_visibility(
-                    world,
-                    settings,
-                    point,
-                    side,
-                    light,
-                    light_index,
-                    light_direction,
-                    ray_count,
-                    contribution,
-                    sampler,
-                    counts,
-                );
-                if visibility.fraction == 0.0 {
-                    if O::ACTIVE {
-                        observer.light_term(light_index, tested(&visibility), Color::ZERO);
-                    }
-                    continue;
-                }
-                visibility
-            }
-            _ => VisibilityEstimate {
-                fraction: 1.0,
-                rays_cast: 0,
-            },
-        };
-        let outcome = if settings.mode.shadow {
-            tested(&visibility)
-        } else {
-            LightOutcome::NotShadowTested
-        };
-        if O::ACTIVE {
-            observer.light_term(light_index, outcome, contribution * visibility.fraction);
-        }
-        color += contribution * visibility.fraction;
-        sampler.variance += contribution * contribution * visibility.variance();
+        _ => VisibilityEstimate {
+            fraction: 1.0,
+            rays_cast: 0,
+        },
+    };
+    let outcome = if settings.mode.shadow {
+        tested(&visibility)
+    } else {
+        LightOutcome::NotShadowTested
+    };
+    if O::ACTIVE {
+        observer.light_term(light_index, outcome, contribution * visibility.fraction);
     }
-    color
+    sampler.variance += contribution * contribution * visibility.variance();
+    Some(contribution * visibility.fraction)
 }
 
 /// What a visibility estimate says about its light.
