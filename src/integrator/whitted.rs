@@ -489,58 +489,34 @@ fn shade_direct<O: TraceObserver>(
         // observer still hears why each adds nothing).
         return color;
     }
-    // Two loops, one per kind of shadow, each with its kind fixed in the
-    // inlined term: with one loop, the optimiser prepared the soft-shadow
-    // estimate's loop-invariant state (a hundred-odd instructions) before
-    // the loop on every shading point, hard-shadowed scenes included.
+    // One loop per kind of shadow, its kind a constant in the inlined
+    // term: with a single loop the optimiser hoisted values only the soft
+    // estimate uses (a hundred-odd instructions) out of the loop over
+    // lights, where they ran at every shading point, hard-shadowed scenes
+    // included.
     let lit = LitPoint {
+        world,
+        settings,
         point,
         side,
         normal,
         to_viewer,
         material,
         reflects_direct_light,
+        draws_soft_shadow_dimensions,
     };
     if casts_hard_shadows {
-        for (light_index, light) in world.lights.iter().enumerate() {
-            if let Some(term) = light_term(
-                world,
-                settings,
-                &lit,
-                light_index,
-                light,
-                true,
-                false,
-                sampler,
-                counts,
-                observer,
-            ) {
-                color += term;
-            }
-        }
+        lit.add_light_terms::<true, O>(sampler, counts, observer, &mut color);
     } else {
-        for (light_index, light) in world.lights.iter().enumerate() {
-            if let Some(term) = light_term(
-                world,
-                settings,
-                &lit,
-                light_index,
-                light,
-                false,
-                draws_soft_shadow_dimensions,
-                sampler,
-                counts,
-                observer,
-            ) {
-                color += term;
-            }
-        }
+        lit.add_light_terms::<false, O>(sampler, counts, observer, &mut color);
     }
     color
 }
 
-/// What [`light_term`] reads about the shading point.
+/// What [`light_term`] reads about the shading point and the render.
 struct LitPoint<'a> {
+    world: &'a World,
+    settings: &'a RenderSettings,
     point: &'a SurfacePoint,
     /// The geometric normal on the side the ray arrived from.
     side: DVec3,
@@ -549,33 +525,56 @@ struct LitPoint<'a> {
     to_viewer: DVec3,
     material: &'a Material,
     reflects_direct_light: bool,
+    draws_soft_shadow_dimensions: bool,
+}
+
+impl LitPoint<'_> {
+    /// Adds each light's [`light_term`] to `color`, in the lights' order,
+    /// for a render with hard shadows (`HARD_SHADOWS`) or without.
+    #[inline(always)]
+    fn add_light_terms<const HARD_SHADOWS: bool, O: TraceObserver>(
+        &self,
+        sampler: &mut ShadowSampler,
+        counts: &mut RayCounts,
+        observer: &mut O,
+        color: &mut Color,
+    ) {
+        let draws_soft_shadow_dimensions = !HARD_SHADOWS && self.draws_soft_shadow_dimensions;
+        for (light_index, light) in self.world.lights.iter().enumerate() {
+            let kind = (HARD_SHADOWS, draws_soft_shadow_dimensions);
+            if let Some(term) = light_term(self, light_index, light, kind, sampler, counts, observer) {
+                *color += term;
+            }
+        }
+    }
 }
 
 /// One light's term at a shading point (its contribution times its
 /// visibility), or `None` where it adds nothing; adds the term's variance
 /// to `sampler`. `casts_hard_shadows` and `draws_soft_shadow_dimensions`
-/// are the render's shadow kind, passed as constants by [`shade_direct`].
+/// are the render's shadow kind, constants in each loop of
+/// [`LitPoint::add_light_terms`].
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn light_term<O: TraceObserver>(
-    world: &World,
-    settings: &RenderSettings,
     lit: &LitPoint,
     light_index: usize,
     light: &Light,
-    casts_hard_shadows: bool,
-    draws_soft_shadow_dimensions: bool,
+    (casts_hard_shadows, draws_soft_shadow_dimensions): (bool, bool),
     sampler: &mut ShadowSampler,
     counts: &mut RayCounts,
     observer: &mut O,
 ) -> Option<Color> {
     let LitPoint {
+        world,
+        settings,
         point,
         side,
         normal,
         to_viewer,
         material,
         reflects_direct_light,
+        ..
     } = *lit;
     let (light_direction, emission) = match light_towards_side(point, side, light) {
         Ok(seen) => seen,
