@@ -41,10 +41,7 @@ impl Transform {
         }
         let object_from_world = world_from_object.inverse();
         let normal_world_from_object = linear.inverse().transpose();
-        let magnification = [linear.row(0), linear.row(1), linear.row(2)]
-            .iter()
-            .map(|row| row.abs().element_sum())
-            .fold(0.0, f64::max);
+        let magnification = largest_absolute_row_sum(linear);
         Some(Transform {
             world_from_object,
             object_from_world,
@@ -132,17 +129,22 @@ impl Transform {
 /// translation, where the Frobenius norm alone says sqrt 3 and so makes
 /// the sphere 5.2 times the volume it needs.
 pub fn largest_stretch_bound(linear: DMat3) -> f64 {
-    let gram = linear.transpose() * linear;
-    let largest_row_sum = [gram.row(0), gram.row(1), gram.row(2)]
-        .iter()
-        .map(|row| row.abs().element_sum())
-        .fold(0.0, f64::max);
+    let largest_row_sum = largest_absolute_row_sum(linear.transpose() * linear);
     let frobenius_squared =
         linear.x_axis.length_squared() + linear.y_axis.length_squared() + linear.z_axis.length_squared();
     // Each entry of either sum is a sum of at most nine products, its
     // rounding a few units in the last place of the whole; 16 covers it.
     let padding = 1.0 + 16.0 * f64::EPSILON;
     (largest_row_sum.min(frobenius_squared) * padding).sqrt() * padding
+}
+
+/// The largest sum of absolute values along a row of `matrix`: its
+/// infinity norm.
+fn largest_absolute_row_sum(matrix: DMat3) -> f64 {
+    [matrix.row(0), matrix.row(1), matrix.row(2)]
+        .iter()
+        .map(|row| row.abs().element_sum())
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]

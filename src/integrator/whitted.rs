@@ -491,9 +491,9 @@ fn shade_direct<O: TraceObserver>(
     }
     // One loop per kind of shadow, its kind a constant in the inlined
     // term: with a single loop the optimiser hoisted values only the soft
-    // estimate uses (a hundred-odd instructions) out of the loop over
-    // lights, where they ran at every shading point, hard-shadowed scenes
-    // included.
+    // estimate uses out of the loop over lights, where they were worked
+    // out at every shading point, hard-shadowed scenes included
+    // (docs/performance.md, tenth round).
     let lit = LitPoint {
         world,
         settings,
@@ -539,9 +539,8 @@ impl LitPoint<'_> {
         observer: &mut O,
         color: &mut Color,
     ) {
-        let draws_soft_shadow_dimensions = !HARD_SHADOWS && self.draws_soft_shadow_dimensions;
+        let kind = (HARD_SHADOWS, !HARD_SHADOWS && self.draws_soft_shadow_dimensions);
         for (light_index, light) in self.world.lights.iter().enumerate() {
-            let kind = (HARD_SHADOWS, draws_soft_shadow_dimensions);
             if let Some(term) = light_term(self, light_index, light, kind, sampler, counts, observer) {
                 *color += term;
             }
@@ -554,7 +553,6 @@ impl LitPoint<'_> {
 /// to `sampler`. `casts_hard_shadows` and `draws_soft_shadow_dimensions`
 /// are the render's shadow kind, constants in each loop of
 /// [`LitPoint::add_light_terms`].
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn light_term<O: TraceObserver>(
     lit: &LitPoint,
