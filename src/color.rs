@@ -9,6 +9,16 @@ use glam::DVec3;
 /// Linear RGB; `x`, `y`, `z` are red, green, blue.
 pub type Color = DVec3;
 
+/// Whether every channel is finite. A finite channel minus itself is
+/// exactly zero and a non-finite one gives NaN, so one sum answers for all
+/// three: fewer instructions than three classifications, on a test every
+/// camera sample takes.
+#[inline(always)]
+pub fn all_channels_finite(color: Color) -> bool {
+    let differences = color - color;
+    differences.x + differences.y + differences.z == 0.0
+}
+
 /// The sRGB transfer function of one linear channel in [0, 1].
 pub fn linear_to_srgb(linear: f64) -> f64 {
     if linear <= 0.003_130_8 {
@@ -47,6 +57,31 @@ pub fn encode_srgb8(linear: f64) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_channels_finite_agrees_with_classifying_each_channel() {
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -3.5,
+            f64::MAX,
+            -f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for &x in &specials {
+            for &y in &specials {
+                for &z in &specials {
+                    let color = Color::new(x, y, z);
+                    assert_eq!(all_channels_finite(color), color.is_finite(), "{color:?}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn endpoints_and_midpoint() {

@@ -129,7 +129,10 @@ impl SampleKey {
 
 /// The top 53 bits of `bits` as a number in [0, 1).
 fn unit_from_bits(bits: u64) -> f64 {
-    (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    // Through `i64`: the 53-bit value converts exactly either way, and the
+    // signed conversion is one instruction on x86-64 (the unsigned one,
+    // before AVX-512, a branchy sequence).
+    ((bits >> 11) as i64) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 /// A 32-bit value as a number in [0, 1).

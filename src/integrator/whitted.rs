@@ -278,7 +278,7 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
     // copied, and its constant fields fold into the code); the list holds
     // the rays it causes.
     tracer.trace(
-        &PendingRay {
+        PendingRay {
             ray,
             weight: Color::ONE,
             depth: 0,
@@ -291,7 +291,7 @@ pub fn trace_camera_ray_with_first_hit<O: TraceObserver>(
         pending,
     );
     while let Some((current, differential)) = pending.pop() {
-        tracer.trace(&current, differential.as_ref(), None, pending);
+        tracer.trace(current, differential.as_ref(), None, pending);
     }
     scratch.shadow_variance = tracer.shadow_variance;
     tracer.total
@@ -322,7 +322,7 @@ impl<O: TraceObserver> RayTracer<'_, O> {
     #[inline(always)]
     fn trace(
         &mut self,
-        current: &PendingRay,
+        current: PendingRay,
         differential: Option<&RayDifferential>,
         known_first_hit: Option<Option<(f64, u32, u32)>>,
         pending: &mut WorkList,
@@ -362,7 +362,7 @@ impl<O: TraceObserver> RayTracer<'_, O> {
             self.observer.ray_hit(&hit, weight);
         }
         let offsets = differential.and_then(|d| differentials::offset_hits(world, &hit, d));
-        if let Some(continued) = past_false_interface(world, &hit, current, weight) {
+        if let Some(continued) = past_false_interface(world, &hit, &current, weight) {
             if O::ACTIVE {
                 self.observer.passed_false_interface();
             }
@@ -412,7 +412,7 @@ impl<O: TraceObserver> RayTracer<'_, O> {
                 world,
                 settings,
                 &hit,
-                current,
+                &current,
                 differential,
                 weight,
                 material,
@@ -662,7 +662,11 @@ fn light_term<O: TraceObserver>(
     if O::ACTIVE {
         observer.light_term(light_index, outcome, contribution * visibility.fraction);
     }
-    sampler.variance += contribution * contribution * visibility.variance();
+    // An estimate from fewer than two rays has no variance (a hard shadow
+    // is seen or not): adding its zero would only cost the products.
+    if visibility.rays_cast > 1 {
+        sampler.variance += contribution * contribution * visibility.variance();
+    }
     Some(contribution * visibility.fraction)
 }
 
@@ -1033,6 +1037,15 @@ fn spawn_secondary_rays<O: TraceObserver>(
     pending: &mut WorkList,
     observer: &mut O,
 ) {
+    // Most surfaces of most scenes spawn nothing: answer that before any
+    // of the set-up below (which the optimiser would otherwise hoist).
+    let spawns_any = match material.refractive_index {
+        Some(_) => settings.mode.reflection || settings.mode.refraction,
+        None => settings.mode.reflection && material.reflectivity > 0.0,
+    };
+    if !spawns_any {
+        return;
+    }
     let direction = parent.ray.direction;
     let facing_at_hit = facing_normal(hit.point.normal, direction);
     let mut spawner = SecondaryRays {

@@ -614,7 +614,7 @@ fn trace_camera_sample<O: TraceObserver>(
         &mut stats.counts,
         observer,
     );
-    if !color.is_finite() {
+    if !crate::color::all_channels_finite(color) {
         stats.counts.non_finite_samples += 1;
         color = Color::ZERO;
     }
