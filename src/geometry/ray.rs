@@ -21,11 +21,20 @@ use glam::DVec3;
 /// World-space rays carry unit directions, so `t` is a distance. Rays mapped
 /// into an object's space keep the unnormalised direction, so the same `t`
 /// names the same point in both spaces.
+///
+/// The layout is fixed for the copies the tracer makes: one cache line
+/// (aligned to 64 bytes), copied as two 32-byte halves, with the origin's
+/// and the direction's `x, y` pairs (read as 16-byte loads) each inside one
+/// half. A load that straddles two recent stores waits for both to reach
+/// the cache instead of taking its bytes from the store buffer; with
+/// `t_max` last, the direction's pair straddled the halves, the largest
+/// single stall of the pixel loop (docs/performance.md, eleventh round).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(64))]
 pub struct Ray {
     pub origin: DVec3,
-    pub direction: DVec3,
     pub t_max: f64,
+    pub direction: DVec3,
 }
 
 impl Ray {
