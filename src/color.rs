@@ -14,6 +14,7 @@ pub type Color = DVec3;
 /// three: fewer instructions than three classifications, on a test every
 /// camera sample takes.
 #[inline(always)]
+#[allow(clippy::eq_op)] // The difference of a value with itself is the test.
 pub fn all_channels_finite(color: Color) -> bool {
     let differences = color - color;
     differences.x + differences.y + differences.z == 0.0
