@@ -23,6 +23,12 @@ pub struct Transform {
     /// An upper bound on how much the linear part can stretch a vector
     /// (see [`largest_stretch_bound`]).
     largest_stretch: f64,
+    /// The linear part is the identity (a placement by `translate`
+    /// alone): points move by the translation, directions stay as they
+    /// are. The products with the identity's ones and zeros give those
+    /// same numbers (up to the sign of a zero sum), so the mapping skips
+    /// them.
+    translation_only: bool,
 }
 
 impl Transform {
@@ -48,6 +54,7 @@ impl Transform {
             normal_world_from_object,
             magnification,
             largest_stretch: largest_stretch_bound(linear),
+            translation_only: linear == DMat3::IDENTITY,
         })
     }
 
@@ -79,25 +86,59 @@ impl Transform {
     }
 
     /// Maps a world-space ray into object space, keeping `t` meaningful.
+    #[inline(always)]
     pub fn ray_to_object(&self, ray: &Ray) -> Ray {
         Ray {
-            origin: self.object_from_world.transform_point3(ray.origin),
-            direction: self.object_from_world.transform_vector3(ray.direction),
+            origin: self.point_to_object(ray.origin),
+            direction: self.vector_to_object(ray.direction),
             t_max: ray.t_max,
         }
     }
 
+    #[inline(always)]
     pub fn point_to_object(&self, point: DVec3) -> DVec3 {
-        self.object_from_world.transform_point3(point)
+        if self.translation_only {
+            point + self.object_from_world.translation
+        } else {
+            self.object_from_world.transform_point3(point)
+        }
     }
 
+    /// A world-space direction (or any vector) in object space.
+    #[inline(always)]
+    pub fn vector_to_object(&self, vector: DVec3) -> DVec3 {
+        if self.translation_only {
+            vector
+        } else {
+            self.object_from_world.transform_vector3(vector)
+        }
+    }
+
+    /// Whether the linear part is the identity (see the field).
+    #[inline(always)]
+    pub fn is_translation_only(&self) -> bool {
+        self.translation_only
+    }
+
+    #[inline(always)]
     pub fn point_to_world(&self, point: DVec3) -> DVec3 {
-        self.world_from_object.transform_point3(point)
+        if self.translation_only {
+            point + self.world_from_object.translation
+        } else {
+            self.world_from_object.transform_point3(point)
+        }
     }
 
-    /// Maps an object-space normal to a unit world-space normal.
+    /// Maps an object-space normal to a unit world-space normal
+    /// (renormalised after a translation too: the caller's normal may be
+    /// a rounding away from unit, and the result's length is promised).
+    #[inline(always)]
     pub fn normal_to_world(&self, normal: DVec3) -> DVec3 {
-        (self.normal_world_from_object * normal).normalize()
+        if self.translation_only {
+            normal.normalize()
+        } else {
+            (self.normal_world_from_object * normal).normalize()
+        }
     }
 
     /// An upper bound on the world-space length of an object-space vector
@@ -150,6 +191,52 @@ fn largest_absolute_row_sum(matrix: DMat3) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shortcut for a placement by translation alone gives the
+    /// numbers of the full affine maps it skips (for rays, points and
+    /// normals), and rotations and scales still take the full maps.
+    #[test]
+    fn translation_shortcut_gives_the_affine_maps_numbers() {
+        let shift = DVec3::new(0.3, -1.7e3, 2.5e-4);
+        let translated =
+            Transform::from_scale_rotation_translation(DVec3::ONE, DVec3::ZERO, shift).expect("invertible");
+        assert!(translated.is_translation_only());
+        let rotated =
+            Transform::from_scale_rotation_translation(DVec3::ONE, DVec3::new(0.0, 30.0, 0.0), shift)
+                .expect("invertible");
+        assert!(!rotated.is_translation_only());
+        let scaled = Transform::from_scale_rotation_translation(DVec3::splat(2.0), DVec3::ZERO, shift)
+            .expect("invertible");
+        assert!(!scaled.is_translation_only());
+        let mut uniforms = crate::geometry::shapes::test_support::signed_uniforms(11);
+        for _ in 0..10_000 {
+            let point = DVec3::new(uniforms(), uniforms(), uniforms()) * 1e3;
+            let direction = DVec3::new(uniforms(), uniforms(), uniforms());
+            let ray = Ray {
+                origin: point,
+                direction,
+                t_max: 5.0,
+            };
+            let object = translated.ray_to_object(&ray);
+            assert_eq!(
+                object.origin,
+                translated.object_from_world().transform_point3(point)
+            );
+            assert_eq!(
+                object.direction,
+                translated.object_from_world().transform_vector3(direction)
+            );
+            assert_eq!(object.t_max, 5.0);
+            assert_eq!(
+                translated.point_to_world(point),
+                translated.world_from_object().transform_point3(point)
+            );
+            assert_eq!(
+                translated.normal_to_world(direction),
+                (translated.normal_world_from_object * direction).normalize()
+            );
+        }
+    }
 
     #[test]
     fn stretch_bound_is_exact_for_rotation_scale_and_never_below_a_stretch() {
