@@ -162,6 +162,32 @@ impl SurfacePoint {
         shadow_ray_from_offset_origin(self.offset_origin_on_side(side_normal), target, side_normal)
     }
 
+    /// A shadow ray towards `target` whose unit `direction` and `distance`
+    /// from this point's position are known (the shading worked them
+    /// out), from the side `side_normal` that `target` lies on: it leaves
+    /// the offset origin in `direction`, and stops [`shadow_stop_short`]
+    /// of the target and the offset besides. Moving the origin by the
+    /// offset moves the ray by at most the offset (a few units in the last
+    /// place of the position) beside the target, and never brings the
+    /// target nearer by more than it: so the ray ends short of the target,
+    /// as [`SurfacePoint::spawn_ray_towards_from_side`]'s does, without
+    /// its second square root and division.
+    #[inline(always)]
+    pub fn spawn_ray_along_from_side(
+        &self,
+        target: DVec3,
+        direction: DVec3,
+        distance: f64,
+        side_normal: DVec3,
+    ) -> Ray {
+        let offset = self.offset_distance();
+        Ray {
+            origin: self.position + side_normal * offset,
+            direction,
+            t_max: (distance - shadow_stop_short(target, distance) - offset).max(0.0),
+        }
+    }
+
     /// A ray from the surface towards `target` that stops short of it, on
     /// the side `target` lies. Used for shadow rays.
     pub fn spawn_ray_towards(&self, target: DVec3) -> Ray {
@@ -196,5 +222,45 @@ mod tests {
         let ray = point.spawn_ray_towards(DVec3::new(0.0, 2.0, 0.0));
         assert!(ray.t_max < 2.0 && ray.t_max > 2.0 - 2e-12);
         assert!((ray.direction.length() - 1.0).abs() < 1e-15);
+    }
+
+    /// The shadow ray made from a known direction and distance leaves the
+    /// offset origin the aimed ray leaves, and ends short of its target
+    /// (of the target's foot on the ray) at every scale, not much sooner
+    /// than the aimed ray.
+    #[test]
+    fn shadow_ray_along_a_known_direction_stops_short_of_its_target() {
+        let mut uniforms = crate::geometry::shapes::test_support::signed_uniforms(23);
+        for exponent in [-6, -3, 0, 3, 6] {
+            let scale = 10f64.powi(exponent);
+            for _ in 0..2_000 {
+                let normal = DVec3::new(uniforms(), uniforms(), uniforms()).normalize();
+                let position = DVec3::new(uniforms(), uniforms(), uniforms()) * scale;
+                let magnitude = position.abs().max_element();
+                let point = SurfacePoint {
+                    position,
+                    normal,
+                    shading_normal: normal,
+                    error_bound: position_error_bound(magnitude),
+                };
+                let target = position + DVec3::new(uniforms(), uniforms(), uniforms()) * scale;
+                let to_target = target - position;
+                let side = point.side_towards(to_target);
+                let distance = to_target.length();
+                let direction = to_target / distance;
+                let along = point.spawn_ray_along_from_side(target, direction, distance, side);
+                let aimed = point.spawn_ray_towards_from_side(target, side);
+                assert_eq!(along.origin, aimed.origin);
+                let foot = (target - along.origin).dot(along.direction);
+                assert!(along.t_max < foot, "ends at {} past the foot {foot}", along.t_max);
+                let slack = 4.0 * point.offset_distance() + position_error_bound(distance);
+                assert!(
+                    along.t_max >= aimed.t_max - slack,
+                    "{} much shorter than {}",
+                    along.t_max,
+                    aimed.t_max
+                );
+            }
+        }
     }
 }

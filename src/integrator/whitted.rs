@@ -574,7 +574,7 @@ fn light_term<O: TraceObserver>(
         reflects_direct_light,
         ..
     } = *lit;
-    let (light_direction, emission) = match light_towards_side(point, side, light) {
+    let (light_direction, light_distance, emission) = match light_towards_side(point, side, light) {
         Ok(seen) => seen,
         Err(outcome) => {
             if O::ACTIVE {
@@ -601,7 +601,15 @@ fn light_term<O: TraceObserver>(
     // out: where its ray is blocked the term is zero, and the response
     // (with a power for the highlight) is not needed.
     let hard_shadow = if casts_hard_shadows {
-        let visibility = hard_shadow_visibility(world, point, side, light, light_index, sampler, counts);
+        let visibility = hard_shadow_visibility(
+            world,
+            point,
+            side,
+            (light, light_index),
+            (light_direction, light_distance),
+            sampler,
+            counts,
+        );
         if visibility.fraction == 0.0 {
             if O::ACTIVE {
                 observer.light_term(light_index, tested(&visibility), Color::ZERO);
@@ -678,7 +686,8 @@ fn tested(visibility: &VisibilityEstimate) -> LightOutcome {
     }
 }
 
-/// The unit direction to `light` and its emission factor that way, when
+/// The unit direction to `light`, its distance and its emission factor
+/// that way, when
 /// the light is above the `side` of `point` (the decision the shadow ray's
 /// origin offset shares), apart from it, and emits towards it; otherwise
 /// why not.
@@ -687,7 +696,7 @@ fn light_towards_side(
     point: &SurfacePoint,
     side: DVec3,
     light: &Light,
-) -> Result<(DVec3, f64), LightOutcome> {
+) -> Result<(DVec3, f64, f64), LightOutcome> {
     let to_light = light.position - point.position;
     if point.side_towards(to_light) != side {
         return Err(LightOutcome::BelowHorizon);
@@ -701,7 +710,7 @@ fn light_towards_side(
     if emission == 0.0 {
         return Err(LightOutcome::OutsideCone);
     }
-    Ok((light_direction, emission))
+    Ok((light_direction, distance, emission))
 }
 
 /// Hands out one random dimension per light visibility estimate, and
@@ -715,21 +724,25 @@ struct ShadowSampler<'a> {
     shadow_bundle: &'a mut ShadowBundle,
 }
 
-/// Whether `light` is seen from the `side` (a unit normal) of `point`, by
-/// one ray at its centre: a hard shadow.
+/// Whether `light` (number `light_index`) is seen from the `side` (a unit
+/// normal) of `point`, by one ray at its centre: a hard shadow. The ray
+/// leaves in the direction the shading found towards the light, over the
+/// distance it found (see [`SurfacePoint::spawn_ray_along_from_side`]):
+/// the square root and division a ray aimed from its offset origin would
+/// take again, on every shaded point's path, are not paid twice.
 #[inline(always)]
 fn hard_shadow_visibility(
     world: &World,
     point: &SurfacePoint,
     side: DVec3,
-    light: &Light,
-    light_index: usize,
+    (light, light_index): (&Light, usize),
+    (light_direction, light_distance): (DVec3, f64),
     sampler: &mut ShadowSampler,
     counts: &mut RayCounts,
 ) -> VisibilityEstimate {
     counts.light_queries += 1;
     counts.shadow += 1;
-    let shadow_ray = point.spawn_ray_towards_from_side(light.position, side);
+    let shadow_ray = point.spawn_ray_along_from_side(light.position, light_direction, light_distance, side);
     let fraction = if world.occluded_with_hint(&shadow_ray, &mut sampler.hints[light_index]) {
         0.0
     } else {
