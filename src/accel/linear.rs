@@ -598,13 +598,9 @@ impl LinearScan {
             let mut hits: [Option<(f64, u32)>; PACKET_RAYS] = [None; PACKET_RAYS];
             if let PrimitiveShape::CappedHyperboloid(capped) = &primitive.shape {
                 let in_object_space = match primitive.transform(shared) {
-                    Some(transform) if transform.is_translation_only() => RaysFromOneOrigin {
-                        origin: transform.point_to_object(origin),
-                        ..packet
-                    },
                     Some(transform) => RaysFromOneOrigin {
                         origin: transform.point_to_object(origin),
-                        directions: directions.transformed_by(transform.object_from_world()),
+                        directions: transform.vector_lanes_to_object(&directions),
                         t_max,
                     },
                     None => packet,

@@ -180,11 +180,10 @@ impl SurfacePoint {
         distance: f64,
         side_normal: DVec3,
     ) -> Ray {
-        let offset = self.offset_distance();
         Ray {
-            origin: self.position + side_normal * offset,
+            origin: self.offset_origin_on_side(side_normal),
             direction,
-            t_max: (distance - shadow_stop_short(target, distance) - offset).max(0.0),
+            t_max: (distance - shadow_stop_short(target, distance) - self.offset_distance()).max(0.0),
         }
     }
 

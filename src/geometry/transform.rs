@@ -8,6 +8,7 @@
 
 use glam::{DAffine3, DMat3, DVec3};
 
+use crate::geometry::lanes::{Lane, VectorLanes};
 use crate::geometry::math::max_abs_component;
 use crate::geometry::ray::Ray;
 
@@ -111,6 +112,17 @@ impl Transform {
             vector
         } else {
             self.object_from_world.transform_vector3(vector)
+        }
+    }
+
+    /// World-space vectors side by side (a camera packet's directions)
+    /// in object space: per lane [`Transform::vector_to_object`].
+    #[inline(always)]
+    pub fn vector_lanes_to_object<T: Lane>(&self, vectors: &VectorLanes<T>) -> VectorLanes<T> {
+        if self.translation_only {
+            *vectors
+        } else {
+            vectors.transformed_by(&self.object_from_world)
         }
     }
 

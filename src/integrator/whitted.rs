@@ -687,10 +687,9 @@ fn tested(visibility: &VisibilityEstimate) -> LightOutcome {
 }
 
 /// The unit direction to `light`, its distance and its emission factor
-/// that way, when
-/// the light is above the `side` of `point` (the decision the shadow ray's
-/// origin offset shares), apart from it, and emits towards it; otherwise
-/// why not.
+/// that way, when the light is above the `side` of `point` (the decision
+/// the shadow ray's origin offset shares), apart from it, and emits
+/// towards it; otherwise why not.
 #[inline(always)]
 fn light_towards_side(
     point: &SurfacePoint,
