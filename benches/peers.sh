@@ -44,6 +44,18 @@ else
   echo "Mitsuba 3 is not installed (pip install mitsuba numpy; apt-get install libllvm19)"
 fi
 
+# The machine the figures come from: Mitsuba compiles its kernels for the
+# CPU it runs on (AVX-512 where there is one), so its ratio to rtx depends
+# on it (docs/performance.md, thirteenth round).
+if [ -r /proc/cpuinfo ]; then
+  cpu_name=$(grep -m 1 '^model name' /proc/cpuinfo | sed 's/^[^:]*: *//')
+  cpu_family=$(grep -m 1 '^cpu family' /proc/cpuinfo | sed 's/^[^:]*: *//')
+  cpu_model=$(grep -m 1 '^model[[:space:]]*:' /proc/cpuinfo | sed 's/^[^:]*: *//')
+  avx512=no
+  grep -q -m 1 -w avx512f /proc/cpuinfo && avx512=yes
+  echo "CPU: $cpu_name (family $cpu_family, model $cpu_model), $(nproc) cores, AVX-512: $avx512"
+fi
+
 fastest() { sort -g | head -n 1; }
 echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx | Mitsuba render s | Mitsuba Mrays/s | rtx / Mitsuba Mrays/s | rtx 1 thread s | rtx 1 thread / 2 threads |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|"

@@ -120,7 +120,19 @@ impl World {
     #[inline(always)]
     pub fn occluded_with_hint(&self, ray: &Ray, hint: &mut Option<u32>) -> bool {
         self.accelerator
-            .occluded(&self.primitives, &self.shared, ray, hint)
+            .occluded(&self.primitives, &self.shared, ray, hint, None)
+    }
+
+    /// [`World::occluded_with_hint`] for a shadow ray that leaves the
+    /// surface of primitive `leaving` from its offset origin
+    /// ([`crate::geometry::ray::SurfacePoint::spawn_ray_along_from_side`]),
+    /// towards a target on that side: the same answer, sooner where that
+    /// primitive is a plane, which such a ray cannot cross.
+    #[inline(always)]
+    pub fn occluded_leaving(&self, ray: &Ray, leaving: usize, hint: &mut Option<u32>) -> bool {
+        let leaving = u32::try_from(leaving).ok();
+        self.accelerator
+            .occluded(&self.primitives, &self.shared, ray, hint, leaving)
     }
 
     /// Prepares `bundle` for shadow rays from `origin` to targets within

@@ -719,12 +719,35 @@ impl LinearScan {
     /// a time (`LinearScan::occluded_avx2`); the answer is the same.
     #[inline(always)]
     pub fn occluded(&self, primitives: &[Primitive], shared: &SharedGeometry, ray: &Ray) -> bool {
+        self.occluded_leaving(primitives, shared, ray, None)
+    }
+
+    /// [`LinearScan::occluded`] for a shadow ray that leaves the surface
+    /// of primitive `leaving` (when `Some`) from its offset origin, towards
+    /// a target on that side: the same answer, without the test of that
+    /// primitive where it is a plane. A ray from the side of a plane the
+    /// origin was pushed to, aimed at a point on the same side, cannot
+    /// cross it: its origin term has the sign of the side by more than the
+    /// error bound, its denominator the other sign or zero (a miss), and
+    /// where a grazing direction rounds the denominator's sign over, the
+    /// light sits at the horizon, where its term is zero seen or not.
+    /// (`leaving_a_plane_skips_only_what_the_full_scan_answers_as_a_miss`
+    /// checks it.) Most shading points of a scene with a floor lie on it.
+    #[inline(always)]
+    pub fn occluded_leaving(
+        &self,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        ray: &Ray,
+        leaving: Option<u32>,
+    ) -> bool {
         #[cfg(target_arch = "x86_64")]
         if self.occlusion_in_lanes_pays() && crate::cpu_features::has_avx2_and_fma() {
-            // SAFETY: the CPU has AVX2 and FMA.
+            // SAFETY: the CPU has AVX2 and FMA. (A quad's four planes
+            // cost one test whichever lanes count, so all are tested.)
             return unsafe { self.occluded_avx2(primitives, shared, ray) };
         }
-        self.occluded_one_by_one(primitives, shared, ray)
+        self.occluded_one_by_one(primitives, shared, ray, leaving.unwrap_or(u32::MAX))
     }
 
     /// Whether [`LinearScan::occluded_avx2`] pays: more spheres and planes
@@ -736,16 +759,23 @@ impl LinearScan {
         self.others.is_empty() && self.spheres.len() + self.planes.len() > LANES
     }
 
-    /// [`LinearScan::occluded`] one primitive after another.
+    /// [`LinearScan::occluded_leaving`] one primitive after another, the
+    /// plane numbered `leaving` passed over (`u32::MAX`: none).
     #[inline(always)]
-    fn occluded_one_by_one(&self, primitives: &[Primitive], shared: &SharedGeometry, ray: &Ray) -> bool {
+    fn occluded_one_by_one(
+        &self,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        ray: &Ray,
+        leaving: u32,
+    ) -> bool {
         for scanned in &self.spheres {
             if scanned.sphere.nearest_hit_distance(ray).is_some() {
                 return true;
             }
         }
         for plane in &self.planes {
-            if plane_hit_parameter(ray, plane.point, plane.normal).is_some() {
+            if plane.index != leaving && plane_hit_parameter(ray, plane.point, plane.normal).is_some() {
                 return true;
             }
         }
@@ -1325,7 +1355,7 @@ mod tests {
                     // any other rounding of its test gets some wrong.
                     ray.t_max = if uniform() > 0.0 { t } else { t.next_up() };
                 }
-                let one_by_one = scan.occluded_one_by_one(&primitives, &shared, &ray);
+                let one_by_one = scan.occluded_one_by_one(&primitives, &shared, &ray, u32::MAX);
                 assert_eq!(
                     scan.occluded(&primitives, &shared, &ray),
                     one_by_one,
@@ -1339,6 +1369,75 @@ mod tests {
         // Both answers are common, so neither is answered by default.
         assert!(
             occluded > compared / 10 && occluded < compared * 9 / 10,
+            "{occluded} of {compared}"
+        );
+    }
+
+    /// A shadow ray from a point of one of the room's planes, aimed at a
+    /// target on the side its origin was pushed to, is never blocked by
+    /// that plane (or only where a grazing direction rounds it below the
+    /// horizon, where the light's term is zero): so passing over the plane
+    /// gives the full scan's answer, at every scale.
+    #[test]
+    fn leaving_a_plane_skips_only_what_the_full_scan_answers_as_a_miss() {
+        let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x9c1f_33a7_51e2_04bdu64);
+        let shared = SharedGeometry::default();
+        let (mut compared, mut occluded, mut grazing) = (0, 0, 0);
+        for (scale, shift) in [
+            (1.0, DVec3::ZERO),
+            (1e-6, DVec3::new(3e-6, -1e-6, 2e-6)),
+            (1e6, DVec3::new(-2e6, 5e5, 1e6)),
+            (1e-3, DVec3::new(1e3, 1e3, -1e3)),
+        ] {
+            let primitives = room_placed(scale, shift);
+            let scan = LinearScan::build(&primitives, &shared);
+            for _ in 0..4000 {
+                let plane = scan.planes[(uniform().abs() * 5.99) as usize];
+                let (along, across) = crate::geometry::math::orthonormal_basis(plane.normal);
+                let on_plane = plane.point + (along * (uniform() * 3.9) + across * (uniform() * 3.9)) * scale;
+                let eye = DVec3::new(uniform() * 3.9, uniform() * 2.4 + 2.5, uniform() * 5.0) * scale + shift;
+                let camera_ray = Ray::new(eye, (on_plane - eye).normalize_or(DVec3::Y));
+                let Some(t) = plane_hit_parameter(&camera_ray, plane.point, plane.normal) else {
+                    continue;
+                };
+                let point = Shape::Plane(Plane::new(plane.point, plane.normal)).surface_point(&camera_ray, t);
+                // A light anywhere in the room, or a hair off the plane
+                // (either side), where the direction grazes it.
+                let target = if uniform() > -0.4 {
+                    DVec3::new(uniform() * 3.9, uniform() * 2.4 + 2.5, uniform() * 5.0) * scale + shift
+                } else {
+                    point.position
+                        + (along * uniform() + across * uniform()) * scale
+                        + plane.normal * (uniform() * 1e-12 * scale)
+                };
+                let to_target = target - point.position;
+                let side = point.side_towards(to_target);
+                let distance = to_target.length();
+                if distance == 0.0 {
+                    continue;
+                }
+                let direction = to_target / distance;
+                let ray = point.spawn_ray_along_from_side(target, direction, distance, side);
+                let own_plane_blocks = plane_hit_parameter(&ray, plane.point, plane.normal).is_some();
+                assert!(
+                    !own_plane_blocks || side.dot(direction) <= 0.0,
+                    "scale {scale}: the plane it leaves blocks {ray:?}"
+                );
+                grazing += usize::from(side.dot(direction).abs() < 1e-6);
+                let full = scan.occluded_one_by_one(&primitives, &shared, &ray, u32::MAX);
+                let passing_over = scan.occluded_one_by_one(&primitives, &shared, &ray, plane.index);
+                assert!(
+                    full == passing_over || side.dot(direction) <= 0.0,
+                    "scale {scale}, {ray:?}"
+                );
+                compared += 1;
+                occluded += usize::from(full);
+            }
+        }
+        assert!(compared > 4 * 3000, "{compared}");
+        assert!(grazing > compared / 20, "{grazing} grazing of {compared}");
+        assert!(
+            occluded > compared / 20 && occluded < compared * 19 / 20,
             "{occluded} of {compared}"
         );
     }

@@ -234,12 +234,16 @@ impl Accelerator {
             Accelerator::Linear(scan) if bundle.prepared_for(ray.origin) => {
                 scan.occluded_in_bundle(bundle, primitives, shared, ray)
             }
-            _ => self.occluded(primitives, shared, ray, hint),
+            _ => self.occluded(primitives, shared, ray, hint, None),
         }
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`; `hint`
     /// carries the last blocker between the rays of one soft shadow.
+    /// `leaving` names the primitive a shadow ray leaves from its offset
+    /// origin, towards a target on that side, which the linear scan then
+    /// need not test where it is a plane (the same answer,
+    /// [`LinearScan::occluded_leaving`]).
     #[inline(always)]
     pub fn occluded(
         &self,
@@ -247,10 +251,11 @@ impl Accelerator {
         shared: &SharedGeometry,
         ray: &Ray,
         hint: &mut Option<u32>,
+        leaving: Option<u32>,
     ) -> bool {
         match self {
             Accelerator::Unbuilt => false,
-            Accelerator::Linear(scan) => scan.occluded(primitives, shared, ray),
+            Accelerator::Linear(scan) => scan.occluded_leaving(primitives, shared, ray, leaving),
             Accelerator::Bvh(bvh) => {
                 bvh.any(ray, |index| primitives[index as usize].hit_by(ray, shared), hint)
             }

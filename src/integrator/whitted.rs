@@ -498,6 +498,7 @@ fn shade_direct<O: TraceObserver>(
         world,
         settings,
         point,
+        primitive: hit.primitive,
         side,
         normal,
         to_viewer,
@@ -518,6 +519,8 @@ struct LitPoint<'a> {
     world: &'a World,
     settings: &'a RenderSettings,
     point: &'a SurfacePoint,
+    /// The primitive the point lies on.
+    primitive: usize,
     /// The geometric normal on the side the ray arrived from.
     side: DVec3,
     /// The shading normal on that side.
@@ -567,6 +570,7 @@ fn light_term<O: TraceObserver>(
         world,
         settings,
         point,
+        primitive,
         side,
         normal,
         to_viewer,
@@ -603,7 +607,7 @@ fn light_term<O: TraceObserver>(
     let hard_shadow = if casts_hard_shadows {
         let visibility = hard_shadow_visibility(
             world,
-            point,
+            (point, primitive),
             side,
             (light, light_index),
             (light_direction, light_distance),
@@ -728,11 +732,13 @@ struct ShadowSampler<'a> {
 /// leaves in the direction the shading found towards the light, over the
 /// distance it found (see [`SurfacePoint::spawn_ray_along_from_side`]):
 /// the square root and division a ray aimed from its offset origin would
-/// take again, on every shaded point's path, are not paid twice.
+/// take again, on every shaded point's path, are not paid twice. The
+/// query is told the point's `primitive`, which the ray cannot cross
+/// where it is a plane ([`World::occluded_leaving`]).
 #[inline(always)]
 fn hard_shadow_visibility(
     world: &World,
-    point: &SurfacePoint,
+    (point, primitive): (&SurfacePoint, usize),
     side: DVec3,
     (light, light_index): (&Light, usize),
     (light_direction, light_distance): (DVec3, f64),
@@ -742,7 +748,7 @@ fn hard_shadow_visibility(
     counts.light_queries += 1;
     counts.shadow += 1;
     let shadow_ray = point.spawn_ray_along_from_side(light.position, light_direction, light_distance, side);
-    let fraction = if world.occluded_with_hint(&shadow_ray, &mut sampler.hints[light_index]) {
+    let fraction = if world.occluded_leaving(&shadow_ray, primitive, &mut sampler.hints[light_index]) {
         0.0
     } else {
         1.0
