@@ -1261,6 +1261,15 @@ mod tests {
 
     /// A room of planes and spheres large enough for the occlusion test in
     /// lanes (two quads of each, the last one part full).
+    /// The scales and shifts the room's tests place it at: unit, tiny,
+    /// huge, and small far from the origin.
+    const ROOM_PLACEMENTS: [(f64, DVec3); 4] = [
+        (1.0, DVec3::ZERO),
+        (1e-6, DVec3::new(3e-6, -1e-6, 2e-6)),
+        (1e6, DVec3::new(-2e6, 5e5, 1e6)),
+        (1e-3, DVec3::new(1e3, 1e3, -1e3)),
+    ];
+
     fn room_placed(scale: f64, shift: DVec3) -> Vec<Primitive> {
         let place = |p: DVec3| p * scale + shift;
         let mut primitives = Vec::new();
@@ -1301,12 +1310,7 @@ mod tests {
         let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x2545_f491_4f6c_dd1du64);
         let shared = SharedGeometry::default();
         let (mut compared, mut occluded) = (0, 0);
-        for (scale, shift) in [
-            (1.0, DVec3::ZERO),
-            (1e-6, DVec3::new(3e-6, -1e-6, 2e-6)),
-            (1e6, DVec3::new(-2e6, 5e5, 1e6)),
-            (1e-3, DVec3::new(1e3, 1e3, -1e3)),
-        ] {
+        for (scale, shift) in ROOM_PLACEMENTS {
             let primitives = room_placed(scale, shift);
             let scan = LinearScan::build(&primitives, &shared);
             assert!(scan.occlusion_in_lanes_pays());
@@ -1383,12 +1387,7 @@ mod tests {
         let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x9c1f_33a7_51e2_04bdu64);
         let shared = SharedGeometry::default();
         let (mut compared, mut occluded, mut grazing) = (0, 0, 0);
-        for (scale, shift) in [
-            (1.0, DVec3::ZERO),
-            (1e-6, DVec3::new(3e-6, -1e-6, 2e-6)),
-            (1e6, DVec3::new(-2e6, 5e5, 1e6)),
-            (1e-3, DVec3::new(1e3, 1e3, -1e3)),
-        ] {
+        for (scale, shift) in ROOM_PLACEMENTS {
             let primitives = room_placed(scale, shift);
             let scan = LinearScan::build(&primitives, &shared);
             for _ in 0..4000 {
