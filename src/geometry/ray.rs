@@ -137,6 +137,16 @@ impl SurfacePoint {
         }
     }
 
+    /// Whether `direction` points to the side of the surface that
+    /// `against_normal` names (`true`: the side `-normal` faces): the
+    /// decision of [`SurfacePoint::side_towards`], `side_towards(direction)
+    /// == side` for that side, without making the side's normal to compare
+    /// (a test run for every shadow ray of a soft shadow).
+    #[inline(always)]
+    pub fn points_to_side(&self, direction: DVec3, against_normal: bool) -> bool {
+        (self.normal.dot(direction) < 0.0) == against_normal
+    }
+
     /// The position pushed past the error bound to the side `side_normal`
     /// (`normal` or `-normal`).
     pub fn offset_origin_on_side(&self, side_normal: DVec3) -> DVec3 {
@@ -197,6 +207,44 @@ impl SurfacePoint {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn points_to_side_decides_as_side_towards() {
+        let mut state = 0x51f1_5eed_u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut checked = 0;
+        for _ in 0..20_000 {
+            let normal = DVec3::new(uniform(), uniform(), uniform()).normalize_or(DVec3::Y);
+            let point = SurfacePoint {
+                position: DVec3::new(uniform(), uniform(), uniform()),
+                normal,
+                shading_normal: normal,
+                error_bound: 1e-15,
+            };
+            // Random directions, directions in the tangent plane (a zero
+            // or tiny dot product of either sign) and the zero vector.
+            let tangent = normal.any_orthonormal_vector();
+            let direction = match (uniform() * 3.0) as i32 {
+                0 => DVec3::new(uniform(), uniform(), uniform()),
+                1 | -1 => tangent * uniform() + normal * (uniform() * 1e-300),
+                _ => DVec3::ZERO,
+            };
+            for side in [normal, -normal] {
+                assert_eq!(
+                    point.points_to_side(direction, side != normal),
+                    point.side_towards(direction) == side,
+                    "{normal} {direction} {side}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 40_000);
+    }
 
     #[test]
     fn offset_origin_moves_to_the_side_of_the_new_direction() {

@@ -500,6 +500,7 @@ fn shade_direct<O: TraceObserver>(
         point,
         primitive: hit.primitive,
         side,
+        side_against_normal: side != point.normal,
         normal,
         to_viewer,
         material,
@@ -523,6 +524,8 @@ struct LitPoint<'a> {
     primitive: usize,
     /// The geometric normal on the side the ray arrived from.
     side: DVec3,
+    /// Whether that side is the one `-normal` faces.
+    side_against_normal: bool,
     /// The shading normal on that side.
     normal: DVec3,
     to_viewer: DVec3,
@@ -572,21 +575,23 @@ fn light_term<O: TraceObserver>(
         point,
         primitive,
         side,
+        side_against_normal,
         normal,
         to_viewer,
         material,
         reflects_direct_light,
         ..
     } = *lit;
-    let (light_direction, light_distance, emission) = match light_towards_side(point, side, light) {
-        Ok(seen) => seen,
-        Err(outcome) => {
-            if O::ACTIVE {
-                observer.light_term(light_index, outcome, Color::ZERO);
+    let (light_direction, light_distance, emission) =
+        match light_towards_side(point, side_against_normal, light) {
+            Ok(seen) => seen,
+            Err(outcome) => {
+                if O::ACTIVE {
+                    observer.light_term(light_index, outcome, Color::ZERO);
+                }
+                return None;
             }
-            return None;
-        }
-    };
+        };
     if !reflects_direct_light {
         // The term is zero (a black material's response is zero, and
         // so is any visibility times it): no shadow ray. The random
@@ -691,17 +696,17 @@ fn tested(visibility: &VisibilityEstimate) -> LightOutcome {
 }
 
 /// The unit direction to `light`, its distance and its emission factor
-/// that way, when the light is above the `side` of `point` (the decision
-/// the shadow ray's origin offset shares), apart from it, and emits
-/// towards it; otherwise why not.
+/// that way, when the light is above the side of `point` that
+/// `side_against_normal` names (the decision the shadow ray's origin
+/// offset shares), apart from it, and emits towards it; otherwise why not.
 #[inline(always)]
 fn light_towards_side(
     point: &SurfacePoint,
-    side: DVec3,
+    side_against_normal: bool,
     light: &Light,
 ) -> Result<(DVec3, f64, f64), LightOutcome> {
     let to_light = light.position - point.position;
-    if point.side_towards(to_light) != side {
+    if !point.points_to_side(to_light, side_against_normal) {
         return Err(LightOutcome::BelowHorizon);
     }
     let distance = to_light.length();
@@ -801,6 +806,7 @@ fn soft_shadow_visibility(
         bundle,
         point,
         side,
+        side_against_normal: side != point.normal,
         origin,
         light,
         disc_u,
@@ -850,6 +856,8 @@ struct DiscShadowRays<'a> {
     bundle: &'a ShadowBundle,
     point: &'a SurfacePoint,
     side: DVec3,
+    /// Whether `side` is the one `-normal` faces.
+    side_against_normal: bool,
     origin: DVec3,
     light: &'a Light,
     disc_u: DVec3,
@@ -865,7 +873,10 @@ impl DiscShadowRays<'_> {
     fn occluded_towards(&self, disc: glam::DVec2, hint: &mut Option<u32>) -> bool {
         let offset = disc * self.light.radius;
         let target = self.light.position + self.disc_u * offset.x + self.disc_v * offset.y;
-        if self.point.side_towards(target - self.point.position) != self.side {
+        if !self
+            .point
+            .points_to_side(target - self.point.position, self.side_against_normal)
+        {
             return true;
         }
         let shadow_ray = shadow_ray_from_offset_origin(self.origin, target, self.side);
