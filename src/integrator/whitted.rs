@@ -31,8 +31,11 @@ use super::visibility::{
 use crate::accel::{ShadowBundle, SurfaceHit};
 use crate::color::Color;
 use crate::geometry::bounds::ball_clear_above_plane;
+use crate::geometry::lanes::Lane;
 use crate::geometry::math::orthonormal_basis;
-use crate::geometry::ray::{Ray, RayDifferential, SurfacePoint, shadow_ray_from_offset_origin};
+use crate::geometry::ray::{
+    POSITION_ERROR_ULPS, Ray, RayDifferential, SurfacePoint, shadow_ray_from_offset_origin,
+};
 use crate::render::{RenderSettings, SampleBudget};
 use crate::sampling::{DISC_POINT_BATCH, FIRST_SHADING_DIMENSION, SampleKey};
 use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
@@ -882,6 +885,131 @@ impl DiscShadowRays<'_> {
         let shadow_ray = shadow_ray_from_offset_origin(self.origin, target, self.side);
         self.world.occluded_in_bundle(self.bundle, &shadow_ray, hint)
     }
+
+    /// The rays [`DiscShadowRays::occluded_towards`] casts to the unit
+    /// disc points `(x, y)`, per lane: the direction, the limit, and 1
+    /// where the point lies below this side's horizon (no ray; 0
+    /// elsewhere). The operations of the lone ray's target, side test and
+    /// [`shadow_ray_from_offset_origin`], in their order, so each lane has
+    /// the lone ray's bits; only a limit of zero may come out `+0.0`
+    /// where `f64::max` might give `-0.0`, which answers every test alike.
+    /// (No closures: inlined into an AVX2 function, a closure left out of
+    /// line would lack its CPU features.)
+    #[inline(always)]
+    fn rays_towards_lanes<T: Lane>(&self, x: T, y: T) -> ([T; 3], T, T) {
+        let (light, u, v) = (self.light.position, self.disc_u, self.disc_v);
+        let radius = x.constant(self.light.radius);
+        let (offset_x, offset_y) = (x * radius, y * radius);
+        // `light.position + disc_u * offset.x + disc_v * offset.y`.
+        let target_x = x.constant(light.x) + x.constant(u.x) * offset_x + x.constant(v.x) * offset_y;
+        let target_y = x.constant(light.y) + x.constant(u.y) * offset_x + x.constant(v.y) * offset_y;
+        let target_z = x.constant(light.z) + x.constant(u.z) * offset_x + x.constant(v.z) * offset_y;
+        // `points_to_side(target - position, side_against_normal)`.
+        let (position, normal) = (self.point.position, self.point.normal);
+        let facing = x.constant(normal.x) * (target_x - x.constant(position.x))
+            + x.constant(normal.y) * (target_y - x.constant(position.y))
+            + x.constant(normal.z) * (target_z - x.constant(position.z));
+        let against = x.constant(0.0).greater_than(facing);
+        let (zero, one) = (x.constant(0.0), x.constant(1.0));
+        let below_horizon = if self.side_against_normal {
+            T::select(against, zero, one)
+        } else {
+            T::select(against, one, zero)
+        };
+        // `shadow_ray_from_offset_origin(origin, target, side)`.
+        let origin = self.origin;
+        let to_x = target_x - x.constant(origin.x);
+        let to_y = target_y - x.constant(origin.y);
+        let to_z = target_z - x.constant(origin.z);
+        let distance = (to_x * to_x + to_y * to_y + to_z * to_z).sqrt();
+        let positive = distance.greater_than(zero);
+        let side = self.side;
+        let direction = [
+            T::select(positive, to_x / distance, x.constant(side.x)),
+            T::select(positive, to_y / distance, x.constant(side.y)),
+            T::select(positive, to_z / distance, x.constant(side.z)),
+        ];
+        // `shadow_stop_short(target, distance)`: the error bound of
+        // `target.abs().max_element() + distance`, glam's `max_element`
+        // being `max(max(x, y), z)` with `max(a, b) = if a > b { a } else { b }`.
+        let (ax, ay, az) = (target_x.abs(), target_y.abs(), target_z.abs());
+        let xy = T::select(ax.greater_than(ay), ax, ay);
+        let largest = T::select(xy.greater_than(az), xy, az);
+        let stop_short = x.constant(POSITION_ERROR_ULPS * f64::EPSILON) * (largest + distance);
+        let limit = distance - stop_short;
+        (
+            direction,
+            T::select(limit.greater_than(zero), limit, zero),
+            below_horizon,
+        )
+    }
+
+    /// [`DiscShadowRays::rays_towards_lanes`] of the four points `discs`,
+    /// in AVX2 registers: the four rays, and the lanes below the horizon
+    /// as bits (lane `i` in bit `i`).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn rays_towards_avx2(
+        &self,
+        discs: &[glam::DVec2; DISC_POINT_BATCH],
+    ) -> ([Ray; DISC_POINT_BATCH], u32) {
+        use crate::geometry::lanes::avx::F64x4Avx;
+        let (mut x, mut y) = ([0.0; DISC_POINT_BATCH], [0.0; DISC_POINT_BATCH]);
+        for lane in 0..DISC_POINT_BATCH {
+            (x[lane], y[lane]) = (discs[lane].x, discs[lane].y);
+        }
+        // SAFETY: the caller checked the CPU.
+        let (x, y) = unsafe { (F64x4Avx::load(x), F64x4Avx::load(y)) };
+        let ([dx, dy, dz], limit, below) = self.rays_towards_lanes(x, y);
+        let (dx, dy, dz, limit, below) = (
+            dx.to_array(),
+            dy.to_array(),
+            dz.to_array(),
+            limit.to_array(),
+            below.to_array(),
+        );
+        let mut rays = [Ray::default(); DISC_POINT_BATCH];
+        let mut below_bits = 0;
+        for lane in 0..DISC_POINT_BATCH {
+            rays[lane] = Ray {
+                origin: self.origin,
+                direction: DVec3::new(dx[lane], dy[lane], dz[lane]),
+                t_max: limit[lane],
+            };
+            if below[lane] != 0.0 {
+                below_bits |= 1 << lane;
+            }
+        }
+        (rays, below_bits)
+    }
+
+    /// [`DiscShadowRays::rays_towards_avx2`] one lane after another, for
+    /// other CPUs (where [`PatternShadowRays`] is not used: the function
+    /// only has to exist).
+    #[cfg(not(target_arch = "x86_64"))]
+    fn rays_towards_one_by_one(
+        &self,
+        discs: &[glam::DVec2; DISC_POINT_BATCH],
+    ) -> ([Ray; DISC_POINT_BATCH], u32) {
+        let mut rays = [Ray::default(); DISC_POINT_BATCH];
+        let mut below_bits = 0;
+        for lane in 0..DISC_POINT_BATCH {
+            let ([dx, dy, dz], limit, below) = self.rays_towards_lanes(discs[lane].x, discs[lane].y);
+            rays[lane] = Ray {
+                origin: self.origin,
+                direction: DVec3::new(dx, dy, dz),
+                t_max: limit,
+            };
+            if below != 0.0 {
+                below_bits |= 1 << lane;
+            }
+        }
+        (rays, below_bits)
+    }
 }
 
 /// The rays of [`DiscShadowRays`] to the points of one disc pattern, for
@@ -893,9 +1021,13 @@ struct PatternShadowRays<'a, 'b> {
     rays: &'a DiscShadowRays<'b>,
     pattern: &'a DiscPoints,
     hint: &'a mut Option<u32>,
-    /// Points `batch_start .. batch_start + DISC_POINT_BATCH`, once
-    /// `batch_made`.
-    batch: [glam::DVec2; DISC_POINT_BATCH],
+    /// The rays to points `batch_start .. batch_start + DISC_POINT_BATCH`,
+    /// once `batch_made`, aimed side by side: their square roots and
+    /// divisions, on every ray's path, four in one instruction each.
+    batch: [Ray; DISC_POINT_BATCH],
+    /// The batch's points below the side's horizon (bit `i`: lane `i`),
+    /// which count as blocked without a ray.
+    below_horizon: u32,
     batch_start: u32,
     batch_made: bool,
 }
@@ -907,7 +1039,8 @@ impl<'a, 'b> PatternShadowRays<'a, 'b> {
             rays,
             pattern,
             hint,
-            batch: [glam::DVec2::ZERO; DISC_POINT_BATCH],
+            batch: [Ray::default(); DISC_POINT_BATCH],
+            below_horizon: 0,
             batch_start: 0,
             batch_made: false,
         }
@@ -919,12 +1052,24 @@ impl ShadowRays for PatternShadowRays<'_, '_> {
     fn occluded(&mut self, index: u32) -> bool {
         let mut lane = index.wrapping_sub(self.batch_start) as usize;
         if !self.batch_made || lane >= DISC_POINT_BATCH {
-            self.batch = self.pattern.point_batch(index);
+            let points = self.pattern.point_batch(index);
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the estimate makes this type only where the CPU has
+            // AVX2 and FMA.
+            let (rays, below_horizon) = unsafe { self.rays.rays_towards_avx2(&points) };
+            #[cfg(not(target_arch = "x86_64"))]
+            let (rays, below_horizon) = self.rays.rays_towards_one_by_one(&points);
+            (self.batch, self.below_horizon) = (rays, below_horizon);
             self.batch_start = index;
             self.batch_made = true;
             lane = 0;
         }
-        self.rays.occluded_towards(self.batch[lane], self.hint)
+        if self.below_horizon & (1 << lane) != 0 {
+            return true;
+        }
+        let rays = self.rays;
+        rays.world
+            .occluded_in_bundle(rays.bundle, &self.batch[lane], self.hint)
     }
 }
 
@@ -1201,5 +1346,106 @@ fn spawn_secondary_rays<O: TraceObserver>(
             );
         }
         None => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shading::light::LightKind;
+
+    /// The rays of a soft shadow aimed four at a time (the AVX2 batch) are
+    /// the rays [`DiscShadowRays::occluded_towards`] aims one by one, bit
+    /// for bit, with the same points below the horizon: at scales from
+    /// 1e-6 to 1e6, with lights whose disc straddles the horizon.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn disc_rays_side_by_side_are_the_lone_rays() {
+        if !crate::cpu_features::has_avx2_and_fma() {
+            eprintln!("this CPU has no AVX2 and FMA: the batch is not used here");
+            return;
+        }
+        let world = World {
+            background: Color::ZERO,
+            ambient: Color::ZERO,
+            materials: Vec::new(),
+            lights: Vec::new(),
+            primitives: Vec::new(),
+            shared: Default::default(),
+            elements: Vec::new(),
+            images: Vec::new(),
+            accelerator: Default::default(),
+            accelerator_summary: Default::default(),
+            needs_footprints: false,
+        };
+        let bundle = ShadowBundle::default();
+        let mut uniform = crate::geometry::shapes::test_support::signed_uniforms(0x7d3a_91c4_0be2_5f18u64);
+        let (mut lanes, mut below) = (0, 0);
+        for scale in [1e-6, 1e-3, 1.0, 1e3, 1e6] {
+            for _ in 0..2000 {
+                let normal = DVec3::new(uniform(), uniform(), uniform()).normalize_or(DVec3::Y);
+                let position = DVec3::new(uniform(), uniform(), uniform()) * scale;
+                let point = SurfacePoint {
+                    position,
+                    normal,
+                    shading_normal: normal,
+                    error_bound: crate::geometry::ray::position_error_bound(position.abs().max_element()),
+                };
+                // A light above the point, some of them so low and wide
+                // that part of the disc lies below the horizon.
+                let height = if uniform() > 0.0 { 2.0 } else { 0.05 };
+                let light = Light {
+                    position: position
+                        + (normal * height + DVec3::new(uniform(), uniform(), uniform())) * scale,
+                    radiance: Color::ONE,
+                    radius: (0.3 + uniform().abs()) * scale,
+                    kind: LightKind::Point,
+                };
+                let side = if uniform() > -0.8 { normal } else { -normal };
+                let light_direction = (light.position - position).normalize_or(normal);
+                let (disc_u, disc_v) = orthonormal_basis(light_direction);
+                let rays = DiscShadowRays {
+                    world: &world,
+                    bundle: &bundle,
+                    point: &point,
+                    side,
+                    side_against_normal: side != point.normal,
+                    origin: point.offset_origin_on_side(side),
+                    light: &light,
+                    disc_u,
+                    disc_v,
+                };
+                let pattern = DiscPoints::new(uniform().to_bits() as u32);
+                let first = (uniform().abs() * 100.0) as u32;
+                let discs = pattern.point_batch(first);
+                // SAFETY: the CPU has AVX2 and FMA (checked above).
+                let (batch, below_bits) = unsafe { rays.rays_towards_avx2(&discs) };
+                for lane in 0..DISC_POINT_BATCH {
+                    let offset = discs[lane] * light.radius;
+                    let target = light.position + disc_u * offset.x + disc_v * offset.y;
+                    let lone_below = !point.points_to_side(target - position, rays.side_against_normal);
+                    assert_eq!(below_bits & (1 << lane) != 0, lone_below, "scale {scale}");
+                    if lone_below {
+                        below += 1;
+                        continue;
+                    }
+                    let lone = shadow_ray_from_offset_origin(rays.origin, target, side);
+                    assert_eq!(
+                        batch[lane].origin.to_array().map(f64::to_bits),
+                        lone.origin.to_array().map(f64::to_bits)
+                    );
+                    assert_eq!(
+                        batch[lane].direction.to_array().map(f64::to_bits),
+                        lone.direction.to_array().map(f64::to_bits),
+                        "scale {scale}"
+                    );
+                    // Equal, and the same bits but where both are zeros.
+                    assert_eq!(batch[lane].t_max, lone.t_max, "scale {scale}");
+                    assert!(batch[lane].t_max == 0.0 || batch[lane].t_max.to_bits() == lone.t_max.to_bits());
+                    lanes += 1;
+                }
+            }
+        }
+        assert!(below > 500 && lanes > 20_000, "{below} below, {lanes} compared");
     }
 }
