@@ -33,9 +33,7 @@ use crate::color::Color;
 use crate::geometry::bounds::ball_clear_above_plane;
 use crate::geometry::lanes::Lane;
 use crate::geometry::math::orthonormal_basis;
-use crate::geometry::ray::{
-    POSITION_ERROR_ULPS, Ray, RayDifferential, SurfacePoint, shadow_ray_from_offset_origin,
-};
+use crate::geometry::ray::{POSITION_ERROR_ULPS, Ray, RayDifferential, SurfacePoint};
 use crate::render::{RenderSettings, SampleBudget};
 use crate::sampling::{DISC_POINT_BATCH, FIRST_SHADING_DIMENSION, SampleKey};
 use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
@@ -652,7 +650,7 @@ fn light_term<O: TraceObserver>(
                 world,
                 settings,
                 point,
-                side,
+                (side, side_against_normal),
                 light,
                 light_index,
                 light_direction,
@@ -778,7 +776,7 @@ fn soft_shadow_visibility(
     world: &World,
     settings: &RenderSettings,
     point: &SurfacePoint,
-    side: DVec3,
+    (side, side_against_normal): (DVec3, bool),
     light: &Light,
     light_index: usize,
     light_direction: DVec3,
@@ -809,7 +807,7 @@ fn soft_shadow_visibility(
         bundle,
         point,
         side,
-        side_against_normal: side != point.normal,
+        side_against_normal,
         origin,
         light,
         disc_u,
@@ -874,27 +872,39 @@ impl DiscShadowRays<'_> {
     /// the pixel loop's CPU-specific build, see `render::cpu`.)
     #[inline(always)]
     fn occluded_towards(&self, disc: glam::DVec2, hint: &mut Option<u32>) -> bool {
-        let offset = disc * self.light.radius;
-        let target = self.light.position + self.disc_u * offset.x + self.disc_v * offset.y;
-        if !self
-            .point
-            .points_to_side(target - self.point.position, self.side_against_normal)
-        {
-            return true;
+        match self.ray_towards(disc) {
+            Some(shadow_ray) => self.world.occluded_in_bundle(self.bundle, &shadow_ray, hint),
+            None => true,
         }
-        let shadow_ray = shadow_ray_from_offset_origin(self.origin, target, self.side);
-        self.world.occluded_in_bundle(self.bundle, &shadow_ray, hint)
     }
 
-    /// The rays [`DiscShadowRays::occluded_towards`] casts to the unit
-    /// disc points `(x, y)`, per lane: the direction, the limit, and 1
-    /// where the point lies below this side's horizon (no ray; 0
-    /// elsewhere). The operations of the lone ray's target, side test and
-    /// [`shadow_ray_from_offset_origin`], in their order, so each lane has
-    /// the lone ray's bits; only a limit of zero may come out `+0.0`
-    /// where `f64::max` might give `-0.0`, which answers every test alike.
-    /// (No closures: inlined into an AVX2 function, a closure left out of
-    /// line would lack its CPU features.)
+    /// The ray to the point `disc` of the unit disc (scaled to the
+    /// light's), or `None` where the point lies below this side's horizon:
+    /// [`DiscShadowRays::rays_towards_lanes`] in one lane, the formula
+    /// every soft-shadow ray comes from.
+    #[inline(always)]
+    fn ray_towards(&self, disc: glam::DVec2) -> Option<Ray> {
+        let ([x, y, z], t_max, below_horizon) = self.rays_towards_lanes(disc.x, disc.y);
+        if below_horizon != 0.0 {
+            return None;
+        }
+        Some(Ray {
+            origin: self.origin,
+            direction: DVec3::new(x, y, z),
+            t_max,
+        })
+    }
+
+    /// The soft shadow's rays to the unit disc points `(x, y)`, per lane:
+    /// the direction, the limit, and 1 where the point lies below this
+    /// side's horizon (no ray; 0 elsewhere). The one formula of these rays,
+    /// in one lane ([`DiscShadowRays::ray_towards`]) or four (the AVX2
+    /// batch): the target on the disc, [`SurfacePoint::points_to_side`]
+    /// and [`crate::geometry::ray::shadow_ray_from_offset_origin`], their
+    /// operations in their order, so the same bits; only a limit of zero
+    /// may come out `+0.0` where `f64::max` might give `-0.0`, which
+    /// answers every test alike. (No closures: inlined into an AVX2
+    /// function, a closure left out of line would lack its CPU features.)
     #[inline(always)]
     fn rays_towards_lanes<T: Lane>(&self, x: T, y: T) -> ([T; 3], T, T) {
         let (light, u, v) = (self.light.position, self.disc_u, self.disc_v);
@@ -998,14 +1008,9 @@ impl DiscShadowRays<'_> {
         let mut rays = [Ray::default(); DISC_POINT_BATCH];
         let mut below_bits = 0;
         for lane in 0..DISC_POINT_BATCH {
-            let ([dx, dy, dz], limit, below) = self.rays_towards_lanes(discs[lane].x, discs[lane].y);
-            rays[lane] = Ray {
-                origin: self.origin,
-                direction: DVec3::new(dx, dy, dz),
-                t_max: limit,
-            };
-            if below != 0.0 {
-                below_bits |= 1 << lane;
+            match self.ray_towards(discs[lane]) {
+                Some(ray) => rays[lane] = ray,
+                None => below_bits |= 1 << lane,
             }
         }
         (rays, below_bits)
@@ -1429,7 +1434,7 @@ mod tests {
                         below += 1;
                         continue;
                     }
-                    let lone = shadow_ray_from_offset_origin(rays.origin, target, side);
+                    let lone = crate::geometry::ray::shadow_ray_from_offset_origin(rays.origin, target, side);
                     assert_eq!(
                         batch[lane].origin.to_array().map(f64::to_bits),
                         lone.origin.to_array().map(f64::to_bits)
