@@ -488,6 +488,39 @@ impl OwenScrambledSobol {
         }
         std::array::from_fn(|lane| concentric_disc(self.point(first.wrapping_add(lane as u32))))
     }
+
+    /// [`OwenScrambledSobol::disc_point_batch`] of `batches` batches
+    /// (at most [`DISC_POINTS_PER_CHUNK`] points) from point `first` on,
+    /// made in one loop: the batches do not wait on each other, so the
+    /// CPU overlaps one's chain of multiplications (the sine and cosine
+    /// polynomials) with the next one's, which batch after batch between
+    /// shadow rays it could not. The same bits.
+    #[inline(always)]
+    pub fn disc_point_chunk(&self, first: u32, batches: usize) -> DiscPointChunk {
+        debug_assert!(batches * DISC_POINT_BATCH <= DISC_POINTS_PER_CHUNK);
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu_features::has_avx2_and_fma() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { disc_point_chunk_avx2(self, first, batches) };
+        }
+        let mut chunk = DiscPointChunk::default();
+        for index in 0..batches * DISC_POINT_BATCH {
+            let point = concentric_disc(self.point(first.wrapping_add(index as u32)));
+            (chunk.x[index], chunk.y[index]) = (point.x, point.y);
+        }
+        chunk
+    }
+}
+
+/// Points a [`DiscPointChunk`] holds.
+pub const DISC_POINTS_PER_CHUNK: usize = 4 * DISC_POINT_BATCH;
+
+/// Disc points made together ([`OwenScrambledSobol::disc_point_chunk`]):
+/// point `i` is `(x[i], y[i])`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DiscPointChunk {
+    pub x: [f64; DISC_POINTS_PER_CHUNK],
+    pub y: [f64; DISC_POINTS_PER_CHUNK],
 }
 
 /// Area-preserving map from the unit square to the unit disc (Shirley and
@@ -567,9 +600,46 @@ unsafe fn disc_point_batch_avx2(
     sequence: &OwenScrambledSobol,
     first: u32,
 ) -> ([f64; DISC_POINT_BATCH], [f64; DISC_POINT_BATCH]) {
+    // SAFETY: the caller checked the CPU.
+    let (x, y) = unsafe { disc_point_lanes_avx2(sequence, first) };
+    (x.to_array(), y.to_array())
+}
+
+/// [`OwenScrambledSobol::disc_point_chunk`] in AVX2 registers: `batches`
+/// of [`disc_point_batch_avx2`]'s work in one loop. Callers must have
+/// checked that the CPU has AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+unsafe fn disc_point_chunk_avx2(sequence: &OwenScrambledSobol, first: u32, batches: usize) -> DiscPointChunk {
+    let mut chunk = DiscPointChunk::default();
+    for batch in 0..batches.min(DISC_POINTS_PER_CHUNK / DISC_POINT_BATCH) {
+        let start = batch * DISC_POINT_BATCH;
+        // SAFETY: the caller checked the CPU.
+        let (x, y) = unsafe { disc_point_lanes_avx2(sequence, first.wrapping_add(start as u32)) };
+        chunk.x[start..start + DISC_POINT_BATCH].copy_from_slice(&x.to_array());
+        chunk.y[start..start + DISC_POINT_BATCH].copy_from_slice(&y.to_array());
+    }
+    chunk
+}
+
+/// The work of [`disc_point_batch_avx2`], as lanes: inlined into the
+/// AVX2 functions that call it (not compiled for AVX2 on its own).
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn disc_point_lanes_avx2(
+    sequence: &OwenScrambledSobol,
+    first: u32,
+) -> (
+    crate::geometry::lanes::avx::F64x4Avx,
+    crate::geometry::lanes::avx::F64x4Avx,
+) {
     use crate::geometry::lanes::avx::F64x4Avx;
     use std::arch::x86_64::*;
-    let index = |lane: usize| first.wrapping_add(lane as u32);
+    let index = |lane: u32| first.wrapping_add(lane);
     // Lanes 0-3: dimension 0 of the four points; lanes 4-7: dimension 1.
     let values = [
         sobol_dimension_0(index(0)),
@@ -582,9 +652,44 @@ unsafe fn disc_point_batch_avx2(
         sobol_dimension_1(index(3)),
     ];
     let (seed_x, seed_y) = (sequence.seed_x as i32, sequence.seed_y as i32);
-    // Bit reversal of each 32-bit lane: bytes reversed in each lane, and
-    // the bits of each byte reversed by two nibble tables.
-    let reverse_bits = |v: __m256i| {
+    // SAFETY: the caller checked the CPU; the loads read 8 u32s.
+    let scrambled = unsafe {
+        let v = _mm256_loadu_si256(values.as_ptr().cast());
+        // owen_scramble: the Laine-Karras hash of the reversed value,
+        // reversed back.
+        let mut x = reverse_bits_avx2(v);
+        x = _mm256_add_epi32(
+            x,
+            _mm256_setr_epi32(seed_x, seed_x, seed_x, seed_x, seed_y, seed_y, seed_y, seed_y),
+        );
+        for factor in LAINE_KARRAS_FACTORS {
+            x = _mm256_xor_si256(x, _mm256_mullo_epi32(x, _mm256_set1_epi32(factor as i32)));
+        }
+        reverse_bits_avx2(x)
+    };
+    // SAFETY: as above.
+    let (u_x, u_y) = unsafe {
+        (
+            F64x4Avx::from_register(fraction_avx2(_mm256_castsi256_si128(scrambled))),
+            F64x4Avx::from_register(fraction_avx2(_mm256_extracti128_si256::<1>(scrambled))),
+        )
+    };
+    concentric_disc_lanes(u_x, u_y)
+}
+
+/// Bit reversal of each 32-bit lane: bytes reversed in each lane, and the
+/// bits of each byte reversed by two nibble tables. (Inlined into AVX2
+/// functions.)
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn reverse_bits_avx2(v: std::arch::x86_64::__m256i) -> std::arch::x86_64::__m256i {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller checked the CPU; the intrinsics compute on
+    // registers.
+    unsafe {
         let byte_order = _mm256_setr_epi8(
             3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12, 3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15,
             14, 13, 12,
@@ -603,42 +708,26 @@ unsafe fn disc_point_batch_avx2(
             _mm256_shuffle_epi8(high_reversed, low),
             _mm256_shuffle_epi8(low_reversed, high),
         )
-    };
-    // SAFETY: the caller checked the CPU; the loads read 8 u32s.
-    let scrambled = unsafe {
-        let v = _mm256_loadu_si256(values.as_ptr().cast());
-        // owen_scramble: the Laine-Karras hash of the reversed value,
-        // reversed back.
-        let mut x = reverse_bits(v);
-        x = _mm256_add_epi32(
-            x,
-            _mm256_setr_epi32(seed_x, seed_x, seed_x, seed_x, seed_y, seed_y, seed_y, seed_y),
-        );
-        for factor in LAINE_KARRAS_FACTORS {
-            x = _mm256_xor_si256(x, _mm256_mullo_epi32(x, _mm256_set1_epi32(factor as i32)));
-        }
-        reverse_bits(x)
-    };
-    // unit_from_u32 exactly: u32 -> f64 (through i32 with the top bit
-    // flipped, plus 2^31), times 2^-32.
-    let fraction = |half: __m128i| {
+    }
+}
+
+/// `unit_from_u32` of four 32-bit lanes exactly: u32 -> f64 (through i32
+/// with the top bit flipped, plus 2^31), times 2^-32. (Inlined into AVX2
+/// functions.)
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn fraction_avx2(half: std::arch::x86_64::__m128i) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller checked the CPU; the intrinsics compute on
+    // registers.
+    unsafe {
         let signed = _mm_xor_si128(half, _mm_set1_epi32(i32::MIN));
         let value = _mm256_add_pd(_mm256_cvtepi32_pd(signed), _mm256_set1_pd(2_147_483_648.0));
         _mm256_mul_pd(value, _mm256_set1_pd(1.0 / 4_294_967_296.0))
-    };
-    let mut u_x = [0.0; DISC_POINT_BATCH];
-    let mut u_y = [0.0; DISC_POINT_BATCH];
-    // SAFETY: as above; the stores write 4 f64s each.
-    unsafe {
-        _mm256_storeu_pd(u_x.as_mut_ptr(), fraction(_mm256_castsi256_si128(scrambled)));
-        _mm256_storeu_pd(
-            u_y.as_mut_ptr(),
-            fraction(_mm256_extracti128_si256::<1>(scrambled)),
-        );
     }
-    // SAFETY: the caller checked the CPU.
-    let (x, y) = concentric_disc_lanes(unsafe { F64x4Avx::load(u_x) }, unsafe { F64x4Avx::load(u_y) });
-    (x.to_array(), y.to_array())
 }
 
 #[cfg(test)]
@@ -926,6 +1015,31 @@ mod tests {
                     let single = concentric_disc(sequence.point(first.wrapping_add(lane as u32)));
                     assert_eq!(point.x.to_bits(), single.x.to_bits());
                     assert_eq!(point.y.to_bits(), single.y.to_bits());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn disc_point_chunks_are_the_bits_of_single_points() {
+        for scramble in [0u32, 7, u32::MAX] {
+            let sequence = OwenScrambledSobol::new(scramble);
+            for first in [0u32, 16, 48, 1016, u32::MAX - 14] {
+                for batches in 1..=DISC_POINTS_PER_CHUNK / DISC_POINT_BATCH {
+                    // Whichever form this CPU takes.
+                    let chunk = sequence.disc_point_chunk(first, batches);
+                    for index in 0..DISC_POINTS_PER_CHUNK {
+                        let (x, y) = (chunk.x[index], chunk.y[index]);
+                        if index >= batches * DISC_POINT_BATCH {
+                            assert_eq!((x, y), (0.0, 0.0), "made past the batches asked for");
+                            continue;
+                        }
+                        let single = concentric_disc(sequence.point(first.wrapping_add(index as u32)));
+                        assert_eq!(
+                            (x.to_bits(), y.to_bits()),
+                            (single.x.to_bits(), single.y.to_bits())
+                        );
+                    }
                 }
             }
         }

@@ -157,6 +157,22 @@ impl World {
             .occluded_in_bundle(bundle, &self.primitives, &self.shared, ray, hint)
     }
 
+    /// [`World::occluded_in_bundle`] for four rays of `bundle` side by
+    /// side: the bits of the lanes among `lanes` whose ray is occluded, or
+    /// `None` where the accelerator answers one ray at a time
+    /// ([`Accelerator::occluded_in_bundle_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub fn occluded_in_bundle_avx2(
+        &self,
+        bundle: &ShadowBundle,
+        rays: &crate::geometry::lanes::RaysFromOneOrigin<crate::geometry::lanes::avx::F64x4Avx>,
+        lanes: u32,
+    ) -> Option<u32> {
+        self.accelerator
+            .occluded_in_bundle_avx2(bundle, &self.primitives, &self.shared, rays, lanes)
+    }
+
     /// The object-to-world transform of a primitive, if it has one.
     pub fn transform_of(&self, primitive: usize) -> Option<&Transform> {
         self.primitives[primitive].transform(&self.shared)

@@ -789,6 +789,112 @@ impl LinearScan {
 }
 
 impl LinearScan {
+    /// [`LinearScan::occluded_in_bundle`] for four rays of the bundle at
+    /// once, one per lane (from the bundle's origin to targets within its
+    /// ball): the bits of the lanes among `lanes` (lane `i` in bit `i`)
+    /// whose ray is occluded. Each candidate sphere's and plane's test
+    /// runs in the lanes with the scalar test's operations in their order
+    /// (for a sphere `a = d.d`, `h = f.d` and the two checks that answer
+    /// "miss" before a division, a lane they clear going on to the precise
+    /// test on the same numbers; for a plane the denominator, the quotient
+    /// and its range), and the general list's tests one lane at a time. A
+    /// lane is occluded when any test says so, which the order of the
+    /// tests cannot change, so every lane gets the answer its ray gets
+    /// from [`LinearScan::occluded_in_bundle`]. The loop stops once every
+    /// asked lane is occluded. (Lanes exist only where the CPU has AVX2;
+    /// inlined into a function compiled for it, as the tracer's is.)
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub fn occluded_in_bundle_avx2(
+        &self,
+        bundle: &ShadowBundle,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        rays: &RaysFromOneOrigin<crate::geometry::lanes::avx::F64x4Avx>,
+        lanes: u32,
+    ) -> u32 {
+        use crate::geometry::lanes::Lane;
+        use crate::geometry::lanes::avx::F64x4Avx;
+        use crate::geometry::shapes::line_passes_wide_of;
+        debug_assert!(bundle.prepared_for(rays.origin));
+        if bundle.always_blocked || lanes == 0 {
+            return lanes;
+        }
+        let d = &rays.directions;
+        let zero = d.x.constant(0.0);
+        // `d.length_squared()` per lane.
+        let a = d.x * d.x + d.y * d.y + d.z * d.z;
+        let mut occluded = 0u32;
+        // The rays as numbers, for the tests that run one lane at a time.
+        let one_by_one = LaneRays {
+            origin: rays.origin,
+            direction: [d.x.to_array(), d.y.to_array(), d.z.to_array()],
+            t_max: rays.t_max.to_array(),
+        };
+        for (sphere, terms) in &bundle.spheres {
+            let h = d.dot(terms.f);
+            let radius_squared = zero.constant(sphere.radius * sphere.radius);
+            let missed = F64x4Avx::both(zero.constant(terms.c).greater_than(zero), h.greater_than(zero))
+                .or(line_passes_wide_of(
+                    radius_squared,
+                    zero.constant(terms.f_squared),
+                    a,
+                    h,
+                ))
+                .bits();
+            let mut open = lanes & !occluded & !missed;
+            if open == 0 {
+                continue;
+            }
+            let (a, h) = (a.to_array(), h.to_array());
+            while open != 0 {
+                let lane = open.trailing_zeros() as usize;
+                open &= open - 1;
+                if sphere
+                    .precise_hit_distance(terms.f, terms.c, a[lane], h[lane], &one_by_one.ray(lane))
+                    .is_some()
+                {
+                    occluded |= 1 << lane;
+                }
+            }
+            if occluded == lanes {
+                return occluded;
+            }
+        }
+        for &(normal, term) in &bundle.planes {
+            // `plane_hit_parameter_with`: a zero denominator misses.
+            let denominator = d.dot(normal);
+            let t = zero.constant(term) / denominator;
+            let hit = F64x4Avx::both(
+                F64x4Avx::not(denominator.equal(zero)),
+                F64x4Avx::both(t.greater_than(zero), rays.t_max.greater_than(t)),
+            );
+            occluded |= hit.bits() & lanes;
+            if occluded == lanes {
+                return occluded;
+            }
+        }
+        for &position in &bundle.others {
+            let mut open = lanes & !occluded;
+            while open != 0 {
+                let lane = open.trailing_zeros() as usize;
+                open &= open - 1;
+                if Self::other_blocks(
+                    &self.others[position as usize],
+                    primitives,
+                    shared,
+                    &one_by_one.ray(lane),
+                ) {
+                    occluded |= 1 << lane;
+                }
+            }
+            if occluded == lanes {
+                return occluded;
+            }
+        }
+        occluded
+    }
+
     /// [`LinearScan::occluded`] in AVX2 registers: one ray against the
     /// spheres and then the planes four at a time, the general list after
     /// them one by one. A function of its own, not inlined into the pixel
@@ -913,6 +1019,29 @@ impl LinearScan {
             }
         }
         false
+    }
+}
+
+/// Rays from one origin as numbers, lane `i` at index `i`.
+struct LaneRays {
+    origin: DVec3,
+    direction: [[f64; LANES]; 3],
+    t_max: [f64; LANES],
+}
+
+impl LaneRays {
+    /// The ray of lane `lane`.
+    #[inline(always)]
+    fn ray(&self, lane: usize) -> Ray {
+        Ray {
+            origin: self.origin,
+            direction: DVec3::new(
+                self.direction[0][lane],
+                self.direction[1][lane],
+                self.direction[2][lane],
+            ),
+            t_max: self.t_max[lane],
+        }
     }
 }
 
@@ -1475,6 +1604,7 @@ mod tests {
             scan.prepare_shadow_bundle(origin, center, radius, &mut bundle);
             assert!(bundle.prepared_for(origin) && !bundle.prepared_for(origin + DVec3::X));
             let mut blocked = 0;
+            let mut rays = Vec::new();
             for _ in 0..2_000 {
                 let offset = DVec3::new(uniform(), uniform(), uniform()).clamp_length_max(1.0) * radius;
                 let ray =
@@ -1486,7 +1616,13 @@ mod tests {
                     "{ray:?}"
                 );
                 blocked += u32::from(expected);
+                rays.push(ray);
             }
+            // A lane parallel to the floor and other planes (a zero
+            // denominator) among them.
+            rays[5].direction = DVec3::X;
+            rays[10].direction = DVec3::Z;
+            check_bundle_lanes(&scan, &bundle, &primitives, &shared, &rays);
             assert_eq!(
                 bundle.meets_nothing_from(origin),
                 blocked == 0 && bundle.candidate_count() == 0
@@ -1495,6 +1631,45 @@ mod tests {
             bundle.clear();
         }
         kept
+    }
+
+    /// Checks [`LinearScan::occluded_in_bundle_avx2`] on `rays` (of
+    /// `bundle`) four at a time, under every mask of lanes in turn, against
+    /// each ray's [`LinearScan::occluded_in_bundle`].
+    fn check_bundle_lanes(
+        scan: &LinearScan,
+        bundle: &ShadowBundle,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        rays: &[Ray],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu_features::has_avx2_and_fma() {
+            use crate::geometry::lanes::avx::F64x4Avx;
+            for (number, quad) in rays.chunks_exact(LANES).enumerate() {
+                let lanes = (number % (1 << LANES)) as u32;
+                let expected = (0..LANES)
+                    .filter(|&lane| {
+                        lanes & (1 << lane) != 0
+                            && scan.occluded_in_bundle(bundle, primitives, shared, &quad[lane])
+                    })
+                    .fold(0, |bits, lane| bits | 1 << lane);
+                // SAFETY: the CPU has AVX2 and FMA.
+                let answered = unsafe {
+                    let packet = RaysFromOneOrigin {
+                        origin: quad[0].origin,
+                        directions: VectorLanes {
+                            x: F64x4Avx::load(std::array::from_fn(|lane| quad[lane].direction.x)),
+                            y: F64x4Avx::load(std::array::from_fn(|lane| quad[lane].direction.y)),
+                            z: F64x4Avx::load(std::array::from_fn(|lane| quad[lane].direction.z)),
+                        },
+                        t_max: F64x4Avx::load(std::array::from_fn(|lane| quad[lane].t_max)),
+                    };
+                    scan.occluded_in_bundle_avx2(bundle, primitives, shared, &packet, lanes)
+                };
+                assert_eq!(answered, expected, "lanes {lanes:04b}: {quad:?}");
+            }
+        }
     }
 
     /// Huge and tiny scenes, and one far from the origin (where the

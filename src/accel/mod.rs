@@ -238,6 +238,29 @@ impl Accelerator {
         }
     }
 
+    /// [`Accelerator::occluded_in_bundle`] for four rays of a bundle side
+    /// by side: the bits of the lanes among `lanes` whose ray is occluded,
+    /// where the bundle was prepared for the rays' origin (the linear
+    /// scan's, [`LinearScan::occluded_in_bundle_avx2`]); `None` elsewhere,
+    /// where each ray is asked on its own.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub fn occluded_in_bundle_avx2(
+        &self,
+        bundle: &ShadowBundle,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        rays: &crate::geometry::lanes::RaysFromOneOrigin<crate::geometry::lanes::avx::F64x4Avx>,
+        lanes: u32,
+    ) -> Option<u32> {
+        match self {
+            Accelerator::Linear(scan) if bundle.prepared_for(rays.origin) => {
+                Some(scan.occluded_in_bundle_avx2(bundle, primitives, shared, rays, lanes))
+            }
+            _ => None,
+        }
+    }
+
     /// Whether anything lies along `ray` within `(0, ray.t_max)`; `hint`
     /// carries the last blocker between the rays of one soft shadow.
     /// `leaving` names the primitive a shadow ray leaves from its offset

@@ -15,7 +15,9 @@
 
 use glam::DVec2;
 
-use crate::sampling::{DISC_POINT_BATCH, OwenScrambledSobol, concentric_disc};
+use crate::sampling::{
+    DISC_POINT_BATCH, DISC_POINTS_PER_CHUNK, DiscPointChunk, OwenScrambledSobol, concentric_disc,
+};
 
 /// The soft-shadow disc pattern with one scramble: the one point set every
 /// soft shadow uses, on the unit disc.
@@ -39,6 +41,35 @@ impl DiscPoints {
     pub fn point_batch(&self, first: u32) -> [DVec2; DISC_POINT_BATCH] {
         self.0.disc_point_batch(first)
     }
+
+    /// Points `first .. first + batches * DISC_POINT_BATCH` of the
+    /// pattern, made in one loop: [`DiscPoints::point`] of each, bit for
+    /// bit ([`OwenScrambledSobol::disc_point_chunk`]).
+    #[inline(always)]
+    pub fn point_chunk(&self, first: u32, batches: usize) -> DiscPointChunk {
+        self.0.disc_point_chunk(first, batches)
+    }
+}
+
+/// The end of the chunk of disc points an estimate makes from point
+/// `first` on (a multiple of [`DISC_POINT_BATCH`]): at most
+/// [`DISC_POINTS_PER_CHUNK`] points, none past the batch that holds the
+/// estimate's last ray, and, with the early exit, none past the batch
+/// that holds the ray after which the estimate may stop (the 15th, the
+/// 40th). Points made that no ray uses are at most the rest of a batch.
+pub fn disc_point_chunk_end(first: u32, ray_count: u32, early_exit: bool) -> u32 {
+    let batch = DISC_POINT_BATCH as u32;
+    let mut end = first
+        .saturating_add(DISC_POINTS_PER_CHUNK as u32)
+        .min(ray_count.next_multiple_of(batch));
+    if early_exit {
+        for stop in [EARLY_EXIT_LIT_AFTER, EARLY_EXIT_DARK_AFTER] {
+            if first < stop {
+                end = end.min(stop.next_multiple_of(batch));
+            }
+        }
+    }
+    end.max(first.saturating_add(batch))
 }
 
 /// Point `index` of the soft-shadow disc pattern with `scramble`.
@@ -300,6 +331,33 @@ mod tests {
         );
         let half = estimate_visibility(50, false, |i| i % 2 == 0);
         assert_eq!(half.fraction, 0.5);
+    }
+
+    /// The chunk ends an estimate meets, asking for rays in order.
+    fn chunk_ends(ray_count: u32, early_exit: bool) -> Vec<u32> {
+        let mut ends = vec![];
+        let mut first = 0;
+        while first < ray_count {
+            let end = disc_point_chunk_end(first, ray_count, early_exit);
+            assert!(end > first && end - first <= DISC_POINTS_PER_CHUNK as u32);
+            assert_eq!(end % DISC_POINT_BATCH as u32, 0);
+            ends.push(end);
+            first = end;
+        }
+        ends
+    }
+
+    #[test]
+    fn disc_point_chunks_stop_at_the_last_ray_and_at_the_early_exits() {
+        // 50 rays: 52 points made, two of them for no ray.
+        assert_eq!(chunk_ends(50, false), [16, 32, 48, 52]);
+        // The exit after 15 needs 15 points, after 40 needs 40: no chunk
+        // makes points past those batches before the estimate has decided.
+        assert_eq!(chunk_ends(50, true), [16, 32, 40, 52]);
+        assert_eq!(chunk_ends(500, true)[..4], [16, 32, 40, 56]);
+        assert_eq!(chunk_ends(10, true), [12]);
+        assert_eq!(chunk_ends(10, false), [12]);
+        assert_eq!(*chunk_ends(500, false).last().unwrap(), 500);
     }
 
     #[test]

@@ -26,7 +26,7 @@ use super::differentials::{self, OffsetHits};
 use super::media::MediumStack;
 use super::visibility::{
     ADAPTIVE_SHADOW_REPLICATES, DiscPoints, MIN_ADAPTIVE_SHADOW_RAYS, ShadowRays, VisibilityEstimate,
-    estimate_visibility, estimate_visibility_to_target, replicate_scramble,
+    disc_point_chunk_end, estimate_visibility, estimate_visibility_to_target, replicate_scramble,
 };
 use crate::accel::{ShadowBundle, SurfaceHit};
 use crate::color::Color;
@@ -35,7 +35,7 @@ use crate::geometry::lanes::Lane;
 use crate::geometry::math::orthonormal_basis;
 use crate::geometry::ray::{POSITION_ERROR_ULPS, Ray, RayDifferential, SurfacePoint};
 use crate::render::{RenderSettings, SampleBudget};
-use crate::sampling::{DISC_POINT_BATCH, FIRST_SHADING_DIMENSION, SampleKey};
+use crate::sampling::{DISC_POINT_BATCH, DiscPointChunk, FIRST_SHADING_DIMENSION, SampleKey};
 use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
 use crate::shading::light::Light;
 use crate::shading::material::Material;
@@ -836,7 +836,7 @@ fn soft_shadow_visibility(
                 estimate_visibility(
                     ray_count,
                     settings.sampling.early_exit,
-                    PatternShadowRays::new(&rays, &pattern, hint),
+                    PatternShadowRays::new(&rays, &pattern, hint, ray_count, settings.sampling.early_exit),
                 )
             } else {
                 // Batches cost more than they save without vector lanes.
@@ -955,44 +955,91 @@ impl DiscShadowRays<'_> {
     }
 
     /// [`DiscShadowRays::rays_towards_lanes`] of the four points `discs`,
-    /// in AVX2 registers: the four rays, and the lanes below the horizon
-    /// as bits (lane `i` in bit `i`).
+    /// in AVX2 registers: the four rays side by side, and the lanes below
+    /// the horizon as bits (lane `i` in bit `i`). (Safe: lanes exist only
+    /// where the CPU has AVX2; inlined into functions compiled for it.)
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn ray_lanes_avx2(
+        &self,
+        x: crate::geometry::lanes::avx::F64x4Avx,
+        y: crate::geometry::lanes::avx::F64x4Avx,
+    ) -> (
+        crate::geometry::lanes::RaysFromOneOrigin<crate::geometry::lanes::avx::F64x4Avx>,
+        u32,
+    ) {
+        use crate::geometry::lanes::{RaysFromOneOrigin, VectorLanes};
+        let ([dx, dy, dz], limit, below) = self.rays_towards_lanes(x, y);
+        let below_bits = below.greater_than(x.constant(0.0)).bits();
+        let rays = RaysFromOneOrigin {
+            origin: self.origin,
+            directions: VectorLanes { x: dx, y: dy, z: dz },
+            t_max: limit,
+        };
+        (rays, below_bits)
+    }
+
+    /// The four points `discs` as lanes.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn disc_lanes(
+        discs: &DiscPointLanes,
+    ) -> (
+        crate::geometry::lanes::avx::F64x4Avx,
+        crate::geometry::lanes::avx::F64x4Avx,
+    ) {
+        use crate::geometry::lanes::avx::F64x4Avx;
+        // SAFETY: the caller checked the CPU.
+        unsafe { (F64x4Avx::load(discs.x), F64x4Avx::load(discs.y)) }
+    }
+
+    /// Which rays to the four points `discs` are blocked, among the lanes
+    /// `asked` (lane `i` in bit `i`): below the horizon, or occluded as
+    /// the world's bundle test finds them side by side. `None` where the
+    /// world answers one ray at a time.
     ///
     /// # Safety
     /// The CPU must have AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    unsafe fn rays_towards_avx2(
-        &self,
-        discs: &[glam::DVec2; DISC_POINT_BATCH],
-    ) -> ([Ray; DISC_POINT_BATCH], u32) {
-        use crate::geometry::lanes::avx::F64x4Avx;
-        let (mut x, mut y) = ([0.0; DISC_POINT_BATCH], [0.0; DISC_POINT_BATCH]);
-        for lane in 0..DISC_POINT_BATCH {
-            (x[lane], y[lane]) = (discs[lane].x, discs[lane].y);
-        }
+    unsafe fn blocked_side_by_side_avx2(&self, discs: &DiscPointLanes, asked: u32) -> Option<u32> {
         // SAFETY: the caller checked the CPU.
-        let (x, y) = unsafe { (F64x4Avx::load(x), F64x4Avx::load(y)) };
-        let ([dx, dy, dz], limit, below) = self.rays_towards_lanes(x, y);
-        let (dx, dy, dz, limit, below) = (
-            dx.to_array(),
-            dy.to_array(),
-            dz.to_array(),
-            limit.to_array(),
-            below.to_array(),
+        let (x, y) = unsafe { Self::disc_lanes(discs) };
+        let (rays, below_horizon) = self.ray_lanes_avx2(x, y);
+        let occluded = self
+            .world
+            .occluded_in_bundle_avx2(self.bundle, &rays, asked & !below_horizon)?;
+        Some(below_horizon | occluded)
+    }
+
+    /// [`DiscShadowRays::ray_lanes_avx2`] as four rays.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn rays_towards_avx2(&self, discs: &DiscPointLanes) -> ([Ray; DISC_POINT_BATCH], u32) {
+        // SAFETY: the caller checked the CPU.
+        let (x, y) = unsafe { Self::disc_lanes(discs) };
+        let (lanes, below_bits) = self.ray_lanes_avx2(x, y);
+        let (dx, dy, dz, limit) = (
+            lanes.directions.x.to_array(),
+            lanes.directions.y.to_array(),
+            lanes.directions.z.to_array(),
+            lanes.t_max.to_array(),
         );
         let mut rays = [Ray::default(); DISC_POINT_BATCH];
-        let mut below_bits = 0;
         for lane in 0..DISC_POINT_BATCH {
             rays[lane] = Ray {
                 origin: self.origin,
                 direction: DVec3::new(dx[lane], dy[lane], dz[lane]),
                 t_max: limit[lane],
             };
-            if below[lane] != 0.0 {
-                below_bits |= 1 << lane;
-            }
         }
         (rays, below_bits)
     }
@@ -1001,14 +1048,11 @@ impl DiscShadowRays<'_> {
     /// other CPUs (where [`PatternShadowRays`] is not used: the function
     /// only has to exist).
     #[cfg(not(target_arch = "x86_64"))]
-    fn rays_towards_one_by_one(
-        &self,
-        discs: &[glam::DVec2; DISC_POINT_BATCH],
-    ) -> ([Ray; DISC_POINT_BATCH], u32) {
+    fn rays_towards_one_by_one(&self, discs: &DiscPointLanes) -> ([Ray; DISC_POINT_BATCH], u32) {
         let mut rays = [Ray::default(); DISC_POINT_BATCH];
         let mut below_bits = 0;
         for lane in 0..DISC_POINT_BATCH {
-            match self.ray_towards(discs[lane]) {
+            match self.ray_towards(glam::DVec2::new(discs.x[lane], discs.y[lane])) {
                 Some(ray) => rays[lane] = ray,
                 None => below_bits |= 1 << lane,
             }
@@ -1017,38 +1061,110 @@ impl DiscShadowRays<'_> {
     }
 }
 
+/// Four disc points side by side: point `i` is `(x[i], y[i])`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct DiscPointLanes {
+    x: [f64; DISC_POINT_BATCH],
+    y: [f64; DISC_POINT_BATCH],
+}
+
 /// The rays of [`DiscShadowRays`] to the points of one disc pattern, for
 /// CPUs with AVX2 (elsewhere the points are made one at a time, which is
 /// faster there). The estimate asks for the rays in order from 0, so the
-/// points are made [`DISC_POINT_BATCH`] at a time, in vector lanes; an
-/// estimate that stops early leaves at most the rest of one batch unused.
+/// points are made up to a chunk at a time ([`disc_point_chunk_end`]), in
+/// vector lanes, and their rays aimed [`DISC_POINT_BATCH`] side by side;
+/// where the world's accelerator tests a bundle's rays side by side too
+/// (the linear scan), a batch's answers come from one test of its four
+/// rays. An estimate that stops early leaves at most the rest of one
+/// batch unused.
 struct PatternShadowRays<'a, 'b> {
     rays: &'a DiscShadowRays<'b>,
     pattern: &'a DiscPoints,
     hint: &'a mut Option<u32>,
+    /// The estimate's rays (a last batch tests only the lanes below it).
+    ray_count: u32,
+    early_exit: bool,
+    /// Points `chunk_start .. chunk_end` of the pattern.
+    chunk: DiscPointChunk,
+    chunk_start: u32,
+    chunk_end: u32,
     /// The rays to points `batch_start .. batch_start + DISC_POINT_BATCH`,
-    /// once `batch_made`, aimed side by side: their square roots and
-    /// divisions, on every ray's path, four in one instruction each.
+    /// once `batch_made`, where they are tested one by one (`!answered`).
     batch: [Ray; DISC_POINT_BATCH],
-    /// The batch's points below the side's horizon (bit `i`: lane `i`),
-    /// which count as blocked without a ray.
-    below_horizon: u32,
+    /// The batch's points whose ray counts as blocked (bit `i`: lane `i`):
+    /// below the side's horizon, and once `answered`, occluded.
+    blocked: u32,
+    /// Whether `blocked` holds every answer of the batch.
+    answered: bool,
     batch_start: u32,
     batch_made: bool,
 }
 
 impl<'a, 'b> PatternShadowRays<'a, 'b> {
     #[inline(always)]
-    fn new(rays: &'a DiscShadowRays<'b>, pattern: &'a DiscPoints, hint: &'a mut Option<u32>) -> Self {
+    fn new(
+        rays: &'a DiscShadowRays<'b>,
+        pattern: &'a DiscPoints,
+        hint: &'a mut Option<u32>,
+        ray_count: u32,
+        early_exit: bool,
+    ) -> Self {
         PatternShadowRays {
             rays,
             pattern,
             hint,
+            ray_count,
+            early_exit,
+            chunk: DiscPointChunk::default(),
+            chunk_start: 0,
+            chunk_end: 0,
             batch: [Ray::default(); DISC_POINT_BATCH],
-            below_horizon: 0,
+            blocked: 0,
+            answered: false,
             batch_start: 0,
             batch_made: false,
         }
+    }
+
+    /// Makes the batch of rays from point `first` on.
+    #[inline(always)]
+    fn make_batch(&mut self, first: u32) {
+        if !(self.chunk_start..self.chunk_end).contains(&first) {
+            let end = disc_point_chunk_end(first, self.ray_count, self.early_exit);
+            let batches = (end - first) as usize / DISC_POINT_BATCH;
+            self.chunk = self.pattern.point_chunk(first, batches);
+            (self.chunk_start, self.chunk_end) = (first, end);
+        }
+        let offset = (first - self.chunk_start) as usize;
+        let mut points = DiscPointLanes::default();
+        points
+            .x
+            .copy_from_slice(&self.chunk.x[offset..offset + DISC_POINT_BATCH]);
+        points
+            .y
+            .copy_from_slice(&self.chunk.y[offset..offset + DISC_POINT_BATCH]);
+        #[cfg(target_arch = "x86_64")]
+        {
+            let rays = self.rays;
+            // The lanes of rays the estimate may ask for.
+            let asked = (1u32 << self.ray_count.saturating_sub(first).min(DISC_POINT_BATCH as u32)) - 1;
+            // SAFETY: the estimate makes this type only where the CPU has
+            // AVX2 and FMA.
+            match unsafe { rays.blocked_side_by_side_avx2(&points, asked) } {
+                Some(blocked) => (self.blocked, self.answered) = (blocked, true),
+                None => {
+                    let (batch, below_horizon) = unsafe { rays.rays_towards_avx2(&points) };
+                    (self.batch, self.blocked, self.answered) = (batch, below_horizon, false);
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let (batch, below_horizon) = self.rays.rays_towards_one_by_one(&points);
+            (self.batch, self.blocked, self.answered) = (batch, below_horizon, false);
+        }
+        self.batch_start = first;
+        self.batch_made = true;
     }
 }
 
@@ -1057,20 +1173,11 @@ impl ShadowRays for PatternShadowRays<'_, '_> {
     fn occluded(&mut self, index: u32) -> bool {
         let mut lane = index.wrapping_sub(self.batch_start) as usize;
         if !self.batch_made || lane >= DISC_POINT_BATCH {
-            let points = self.pattern.point_batch(index);
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: the estimate makes this type only where the CPU has
-            // AVX2 and FMA.
-            let (rays, below_horizon) = unsafe { self.rays.rays_towards_avx2(&points) };
-            #[cfg(not(target_arch = "x86_64"))]
-            let (rays, below_horizon) = self.rays.rays_towards_one_by_one(&points);
-            (self.batch, self.below_horizon) = (rays, below_horizon);
-            self.batch_start = index;
-            self.batch_made = true;
+            self.make_batch(index);
             lane = 0;
         }
-        if self.below_horizon & (1 << lane) != 0 {
-            return true;
+        if self.answered || self.blocked & (1 << lane) != 0 {
+            return self.blocked & (1 << lane) != 0;
         }
         let rays = self.rays;
         rays.world
@@ -1423,8 +1530,12 @@ mod tests {
                 let pattern = DiscPoints::new(uniform().to_bits() as u32);
                 let first = (uniform().abs() * 100.0) as u32;
                 let discs = pattern.point_batch(first);
+                let points = DiscPointLanes {
+                    x: discs.map(|disc| disc.x),
+                    y: discs.map(|disc| disc.y),
+                };
                 // SAFETY: the CPU has AVX2 and FMA (checked above).
-                let (batch, below_bits) = unsafe { rays.rays_towards_avx2(&discs) };
+                let (batch, below_bits) = unsafe { rays.rays_towards_avx2(&points) };
                 for lane in 0..DISC_POINT_BATCH {
                     let offset = discs[lane] * light.radius;
                     let target = light.position + disc_u * offset.x + disc_v * offset.y;
