@@ -421,6 +421,26 @@ static SOBOL_DIMENSION_1_TABLE: [u32; SOBOL_TABLE_SIZE] = {
     table
 };
 
+/// [`sobol_dimension_1`] with its bits reversed, as Owen scrambling takes
+/// it (from a table for the first [`SOBOL_TABLE_SIZE`] points).
+#[inline(always)]
+fn sobol_dimension_1_reversed(index: u32) -> u32 {
+    match SOBOL_DIMENSION_1_REVERSED_TABLE.get(index as usize) {
+        Some(&value) => value,
+        None => sobol_dimension_1_by_bits(index).reverse_bits(),
+    }
+}
+
+static SOBOL_DIMENSION_1_REVERSED_TABLE: [u32; SOBOL_TABLE_SIZE] = {
+    let mut table = [0u32; SOBOL_TABLE_SIZE];
+    let mut index = 0;
+    while index < SOBOL_TABLE_SIZE {
+        table[index] = sobol_dimension_1_by_bits(index as u32).reverse_bits();
+        index += 1;
+    }
+    table
+};
+
 /// Laine-Karras style hash that is a nested uniform scramble when applied to
 /// bit-reversed values.
 #[inline(always)]
@@ -640,24 +660,25 @@ unsafe fn disc_point_lanes_avx2(
     use crate::geometry::lanes::avx::F64x4Avx;
     use std::arch::x86_64::*;
     let index = |lane: u32| first.wrapping_add(lane);
-    // Lanes 0-3: dimension 0 of the four points; lanes 4-7: dimension 1.
-    let values = [
-        sobol_dimension_0(index(0)),
-        sobol_dimension_0(index(1)),
-        sobol_dimension_0(index(2)),
-        sobol_dimension_0(index(3)),
-        sobol_dimension_1(index(0)),
-        sobol_dimension_1(index(1)),
-        sobol_dimension_1(index(2)),
-        sobol_dimension_1(index(3)),
+    // Lanes 0-3: dimension 0 of the four points; lanes 4-7: dimension 1;
+    // both with their bits reversed, as the scramble takes them (dimension
+    // 0 is the index reversed, so reversed it is the index).
+    let reversed_values = [
+        index(0),
+        index(1),
+        index(2),
+        index(3),
+        sobol_dimension_1_reversed(index(0)),
+        sobol_dimension_1_reversed(index(1)),
+        sobol_dimension_1_reversed(index(2)),
+        sobol_dimension_1_reversed(index(3)),
     ];
     let (seed_x, seed_y) = (sequence.seed_x as i32, sequence.seed_y as i32);
     // SAFETY: the caller checked the CPU; the loads read 8 u32s.
     let scrambled = unsafe {
-        let v = _mm256_loadu_si256(values.as_ptr().cast());
         // owen_scramble: the Laine-Karras hash of the reversed value,
         // reversed back.
-        let mut x = reverse_bits_avx2(v);
+        let mut x = _mm256_loadu_si256(reversed_values.as_ptr().cast());
         x = _mm256_add_epi32(
             x,
             _mm256_setr_epi32(seed_x, seed_x, seed_x, seed_x, seed_y, seed_y, seed_y, seed_y),
