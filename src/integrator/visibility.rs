@@ -108,6 +108,19 @@ impl VisibilityEstimate {
 /// `render::cpu`).
 pub trait ShadowRays {
     fn occluded(&mut self, index: u32) -> bool;
+
+    /// How many of rays `first .. first + count` are blocked; the
+    /// estimate asks for runs in order from ray 0, each after the rays
+    /// before it. (A type that answers rays several at a time counts a
+    /// run without a call per ray.)
+    #[inline(always)]
+    fn blocked_among(&mut self, first: u32, count: u32) -> u32 {
+        let mut blocked = 0;
+        for index in first..first + count {
+            blocked += u32::from(self.occluded(index));
+        }
+        blocked
+    }
 }
 
 impl<F: FnMut(u32) -> bool> ShadowRays for F {
@@ -118,27 +131,30 @@ impl<F: FnMut(u32) -> bool> ShadowRays for F {
 }
 
 /// Estimates visibility from up to `ray_count` shadow rays, `rays`
-/// telling whether ray `i` is blocked.
+/// telling whether ray `i` is blocked. The rays are asked for in runs
+/// between the points where the early exit may stop (after the 15th, the
+/// 40th): the exit needs the count at those points only.
 #[inline(always)]
 pub fn estimate_visibility(
     ray_count: u32,
     early_exit: bool,
     mut rays: impl ShadowRays,
 ) -> VisibilityEstimate {
-    let mut unoccluded = 0u32;
-    for index in 0..ray_count {
-        if !rays.occluded(index) {
-            unoccluded += 1;
-        }
-        let cast = index + 1;
-        if early_exit && cast < ray_count {
-            if cast == EARLY_EXIT_LIT_AFTER && unoccluded == cast {
+    let (mut cast, mut unoccluded) = (0u32, 0u32);
+    if early_exit {
+        for stop in [EARLY_EXIT_LIT_AFTER, EARLY_EXIT_DARK_AFTER] {
+            if stop >= ray_count {
+                break;
+            }
+            unoccluded += (stop - cast) - rays.blocked_among(cast, stop - cast);
+            cast = stop;
+            if stop == EARLY_EXIT_LIT_AFTER && unoccluded == cast {
                 return VisibilityEstimate {
                     fraction: 1.0,
                     rays_cast: cast,
                 };
             }
-            if cast == EARLY_EXIT_DARK_AFTER && unoccluded == 0 {
+            if stop == EARLY_EXIT_DARK_AFTER && unoccluded == 0 {
                 return VisibilityEstimate {
                     fraction: 0.0,
                     rays_cast: cast,
@@ -146,6 +162,7 @@ pub fn estimate_visibility(
             }
         }
     }
+    unoccluded += (ray_count - cast) - rays.blocked_among(cast, ray_count - cast);
     VisibilityEstimate {
         fraction: if ray_count == 0 {
             1.0
@@ -358,6 +375,84 @@ mod tests {
         assert_eq!(chunk_ends(10, true), [12]);
         assert_eq!(chunk_ends(10, false), [12]);
         assert_eq!(*chunk_ends(500, false).last().unwrap(), 500);
+    }
+
+    /// The report's estimate as it reads: ray after ray, each exit
+    /// checked after its ray.
+    fn ray_by_ray_estimate(ray_count: u32, early_exit: bool, blocked: &[bool]) -> (f64, u32) {
+        let mut unoccluded = 0;
+        for cast in 1..=ray_count {
+            unoccluded += u32::from(!blocked[cast as usize - 1]);
+            let deciding = early_exit && cast < ray_count;
+            if deciding && cast == EARLY_EXIT_LIT_AFTER && unoccluded == cast {
+                return (1.0, cast);
+            }
+            if deciding && cast == EARLY_EXIT_DARK_AFTER && unoccluded == 0 {
+                return (0.0, cast);
+            }
+        }
+        let fraction = f64::from(unoccluded) / f64::from(ray_count.max(1));
+        (if ray_count == 0 { 1.0 } else { fraction }, ray_count)
+    }
+
+    /// Rays blocked by a fixed pattern, recording the runs asked for.
+    struct RecordedRuns {
+        blocked: Vec<bool>,
+        runs: Vec<(u32, u32)>,
+    }
+
+    impl ShadowRays for &mut RecordedRuns {
+        fn occluded(&mut self, index: u32) -> bool {
+            self.blocked[index as usize]
+        }
+
+        fn blocked_among(&mut self, first: u32, count: u32) -> u32 {
+            self.runs.push((first, count));
+            (first..first + count)
+                .filter(|&index| self.blocked[index as usize])
+                .count() as u32
+        }
+    }
+
+    #[test]
+    fn runs_of_rays_give_the_ray_by_ray_estimate_and_stop_at_the_exits() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for case in 0..400u32 {
+            let ray_count = [10, 15, 16, 40, 41, 50, 500][case as usize % 7];
+            // Runs of all-clear, all-blocked and mixed starts.
+            let blocked: Vec<bool> = (0..ray_count)
+                .map(|index| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    match case % 3 {
+                        0 => index >= 15 && state.is_multiple_of(4),
+                        1 => index >= 40 || !state.is_multiple_of(50),
+                        _ => state.is_multiple_of(2),
+                    }
+                })
+                .collect();
+            for early_exit in [false, true] {
+                let expected = ray_by_ray_estimate(ray_count, early_exit, &blocked);
+                let mut recorded = RecordedRuns {
+                    blocked: blocked.clone(),
+                    runs: vec![],
+                };
+                let estimate = estimate_visibility(ray_count, early_exit, &mut recorded);
+                assert_eq!((estimate.fraction, estimate.rays_cast), expected);
+                // In order from ray 0, each run after the last, none past
+                // the rays cast.
+                let mut next = 0;
+                for &(first, count) in &recorded.runs {
+                    assert_eq!(first, next);
+                    next += count;
+                }
+                assert_eq!(next, expected.1);
+                if early_exit && ray_count == 50 {
+                    assert_eq!(recorded.runs[0], (0, 15));
+                }
+            }
+        }
     }
 
     #[test]

@@ -1183,6 +1183,31 @@ impl ShadowRays for PatternShadowRays<'_, '_> {
         rays.world
             .occluded_in_bundle(rays.bundle, &self.batch[lane], self.hint)
     }
+
+    #[inline(always)]
+    fn blocked_among(&mut self, first: u32, count: u32) -> u32 {
+        let (mut index, end) = (first, first + count);
+        let mut blocked = 0;
+        while index < end {
+            let mut lane = index.wrapping_sub(self.batch_start);
+            if !self.batch_made || lane >= DISC_POINT_BATCH as u32 {
+                self.make_batch(index);
+                lane = 0;
+            }
+            // The lanes of this batch in the run.
+            let lanes = (DISC_POINT_BATCH as u32 - lane).min(end - index);
+            if self.answered {
+                let run = ((1u32 << lanes) - 1) << lane;
+                blocked += (self.blocked & run).count_ones();
+            } else {
+                for next in index..index + lanes {
+                    blocked += u32::from(self.occluded(next));
+                }
+            }
+            index += lanes;
+        }
+        blocked
+    }
 }
 
 /// At a false interface (leaving a dielectric that is not the innermost
