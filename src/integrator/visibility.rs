@@ -141,28 +141,31 @@ pub fn estimate_visibility(
     mut rays: impl ShadowRays,
 ) -> VisibilityEstimate {
     let (mut cast, mut unoccluded) = (0u32, 0u32);
-    if early_exit {
-        for stop in [EARLY_EXIT_LIT_AFTER, EARLY_EXIT_DARK_AFTER] {
-            if stop >= ray_count {
-                break;
-            }
-            unoccluded += (stop - cast) - rays.blocked_among(cast, stop - cast);
-            cast = stop;
-            if stop == EARLY_EXIT_LIT_AFTER && unoccluded == cast {
-                return VisibilityEstimate {
-                    fraction: 1.0,
-                    rays_cast: cast,
-                };
-            }
-            if stop == EARLY_EXIT_DARK_AFTER && unoccluded == 0 {
-                return VisibilityEstimate {
-                    fraction: 0.0,
-                    rays_cast: cast,
-                };
-            }
+    // One call for every run (not one per run), so that a type's counting
+    // is inlined into the tracer once.
+    while cast < ray_count {
+        let stop = [EARLY_EXIT_LIT_AFTER, EARLY_EXIT_DARK_AFTER]
+            .into_iter()
+            .find(|&stop| early_exit && stop > cast && stop < ray_count)
+            .unwrap_or(ray_count);
+        unoccluded += (stop - cast) - rays.blocked_among(cast, stop - cast);
+        cast = stop;
+        if cast == ray_count {
+            break;
+        }
+        if cast == EARLY_EXIT_LIT_AFTER && unoccluded == cast {
+            return VisibilityEstimate {
+                fraction: 1.0,
+                rays_cast: cast,
+            };
+        }
+        if cast == EARLY_EXIT_DARK_AFTER && unoccluded == 0 {
+            return VisibilityEstimate {
+                fraction: 0.0,
+                rays_cast: cast,
+            };
         }
     }
-    unoccluded += (ray_count - cast) - rays.blocked_among(cast, ray_count - cast);
     VisibilityEstimate {
         fraction: if ray_count == 0 {
             1.0

@@ -1200,8 +1200,13 @@ impl ShadowRays for PatternShadowRays<'_, '_> {
                 let run = ((1u32 << lanes) - 1) << lane;
                 blocked += (self.blocked & run).count_ones();
             } else {
-                for next in index..index + lanes {
-                    blocked += u32::from(self.occluded(next));
+                let rays = self.rays;
+                for lane in lane..lane + lanes {
+                    let lane_blocked = self.blocked & (1 << lane) != 0
+                        || rays
+                            .world
+                            .occluded_in_bundle(rays.bundle, &self.batch[lane as usize], self.hint);
+                    blocked += u32::from(lane_blocked);
                 }
             }
             index += lanes;
