@@ -14,7 +14,9 @@
 //! origin terms once for the four, the rest in AVX2 lanes. A shadow ray
 //! goes the other way round where the scan has more than four spheres and
 //! planes: one ray against four of them per lane operation
-//! ([`LinearScan::occluded`]).
+//! ([`LinearScan::occluded`]). A soft shadow's rays, which share an
+//! origin, go the camera's way again: four rays of its bundle against
+//! each primitive the bundle kept ([`LinearScan::occluded_in_bundle_avx2`]).
 //!
 //! The lists change the order of the tests, never the answer: of equal
 //! nearest hits the primitive first in the world's order wins, as if every
