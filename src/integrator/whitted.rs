@@ -996,55 +996,64 @@ impl DiscShadowRays<'_> {
         unsafe { (F64x4Avx::load(discs.x), F64x4Avx::load(discs.y)) }
     }
 
-    /// Which rays to the four points `discs` are blocked, among the lanes
-    /// `asked` (lane `i` in bit `i`): below the horizon, or occluded as
-    /// the world's bundle test finds them side by side. `None` where the
-    /// world answers one ray at a time.
+    /// The batch of rays to the four points `discs`, aimed once: which
+    /// are blocked among the lanes `asked` (lane `i` in bit `i`: below the
+    /// horizon, or occluded as the world's bundle test finds them side by
+    /// side), or, where the world answers one ray at a time, the rays and
+    /// the lanes below the horizon.
     ///
     /// # Safety
     /// The CPU must have AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    unsafe fn blocked_side_by_side_avx2(&self, discs: &DiscPointLanes, asked: u32) -> Option<u32> {
+    unsafe fn batch_avx2(&self, discs: &DiscPointLanes, asked: u32) -> BatchOfRays {
         // SAFETY: the caller checked the CPU.
         let (x, y) = unsafe { Self::disc_lanes(discs) };
         let (rays, below_horizon) = self.ray_lanes_avx2(x, y);
-        let occluded = self
+        match self
             .world
-            .occluded_in_bundle_avx2(self.bundle, &rays, asked & !below_horizon)?;
-        Some(below_horizon | occluded)
+            .occluded_in_bundle_avx2(self.bundle, &rays, asked & !below_horizon)
+        {
+            Some(occluded) => BatchOfRays::Answered(below_horizon | occluded),
+            None => BatchOfRays::OneByOne(self.rays_of_lanes(&rays), below_horizon),
+        }
     }
 
     /// [`DiscShadowRays::ray_lanes_avx2`] as four rays.
     ///
     /// # Safety
     /// The CPU must have AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(test, target_arch = "x86_64"))]
     #[target_feature(enable = "avx2,fma")]
-    #[inline]
     unsafe fn rays_towards_avx2(&self, discs: &DiscPointLanes) -> ([Ray; DISC_POINT_BATCH], u32) {
         // SAFETY: the caller checked the CPU.
         let (x, y) = unsafe { Self::disc_lanes(discs) };
         let (lanes, below_bits) = self.ray_lanes_avx2(x, y);
+        (self.rays_of_lanes(&lanes), below_bits)
+    }
+
+    /// Rays side by side as four rays.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn rays_of_lanes(
+        &self,
+        lanes: &crate::geometry::lanes::RaysFromOneOrigin<crate::geometry::lanes::avx::F64x4Avx>,
+    ) -> [Ray; DISC_POINT_BATCH] {
         let (dx, dy, dz, limit) = (
             lanes.directions.x.to_array(),
             lanes.directions.y.to_array(),
             lanes.directions.z.to_array(),
             lanes.t_max.to_array(),
         );
-        let mut rays = [Ray::default(); DISC_POINT_BATCH];
-        for lane in 0..DISC_POINT_BATCH {
-            rays[lane] = Ray {
-                origin: self.origin,
-                direction: DVec3::new(dx[lane], dy[lane], dz[lane]),
-                t_max: limit[lane],
-            };
-        }
-        (rays, below_bits)
+        std::array::from_fn(|lane| Ray {
+            origin: self.origin,
+            direction: DVec3::new(dx[lane], dy[lane], dz[lane]),
+            t_max: limit[lane],
+        })
     }
 
-    /// [`DiscShadowRays::rays_towards_avx2`] one lane after another, for
+    /// [`DiscShadowRays::ray_towards`] of four points, for
     /// other CPUs (where [`PatternShadowRays`] is not used: the function
     /// only has to exist).
     #[cfg(not(target_arch = "x86_64"))]
@@ -1059,6 +1068,18 @@ impl DiscShadowRays<'_> {
         }
         (rays, below_bits)
     }
+}
+
+/// A batch of soft-shadow rays as [`DiscShadowRays::batch_avx2`] leaves it.
+/// (Returned by value and taken apart at once, never stored: the size of
+/// the rarer variant costs nothing.)
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::large_enum_variant)]
+enum BatchOfRays {
+    /// The blocked lanes, every answer of the batch.
+    Answered(u32),
+    /// The rays, to be tested one by one, and the lanes below the horizon.
+    OneByOne([Ray; DISC_POINT_BATCH], u32),
 }
 
 /// Four disc points side by side: point `i` is `(x[i], y[i])`.
@@ -1150,11 +1171,10 @@ impl<'a, 'b> PatternShadowRays<'a, 'b> {
             let asked = (1u32 << self.ray_count.saturating_sub(first).min(DISC_POINT_BATCH as u32)) - 1;
             // SAFETY: the estimate makes this type only where the CPU has
             // AVX2 and FMA.
-            match unsafe { rays.blocked_side_by_side_avx2(&points, asked) } {
-                Some(blocked) => (self.blocked, self.answered) = (blocked, true),
-                None => {
-                    let (batch, below_horizon) = unsafe { rays.rays_towards_avx2(&points) };
-                    (self.batch, self.blocked, self.answered) = (batch, below_horizon, false);
+            match unsafe { rays.batch_avx2(&points, asked) } {
+                BatchOfRays::Answered(blocked) => (self.blocked, self.answered) = (blocked, true),
+                BatchOfRays::OneByOne(batch, below_horizon) => {
+                    (self.batch, self.blocked, self.answered) = (batch, below_horizon, false)
                 }
             }
         }
