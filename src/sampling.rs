@@ -18,8 +18,6 @@
 //! too, so the report's early exit, which looks only at the first 15 or 40
 //! rays, sees points spread over the whole disc rather than one corner of it.
 
-use crate::geometry::lanes::{LANES, Lane};
-use crate::geometry::math::{sin_cos_within_quarter_pi, sin_cos_within_quarter_pi_lanes};
 use glam::DVec2;
 
 /// How pixel sample positions are chosen.
@@ -65,7 +63,7 @@ pub struct SampleKey {
 pub const FIRST_SHADING_DIMENSION: u32 = 2;
 
 /// A 64-bit finaliser with full avalanche (the SplitMix64 mixer).
-fn mix64(mut z: u64) -> u64 {
+pub(crate) fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
@@ -137,7 +135,7 @@ fn unit_from_bits(bits: u64) -> f64 {
 
 /// A 32-bit value as a number in [0, 1).
 #[inline(always)]
-fn unit_from_u32(bits: u32) -> f64 {
+pub(crate) fn unit_from_u32(bits: u32) -> f64 {
     f64::from(bits) * (1.0 / 4_294_967_296.0)
 }
 
@@ -376,6 +374,13 @@ pub fn permute(index: u32, length: u32, seed: u32) -> u32 {
     }
 }
 
+/// Point `index` of the (unscrambled) 2-D Sobol sequence, both
+/// dimensions as 32-bit fractions: the soft-shadow disc pattern's points
+/// before its rotation (`integrator::disc_pattern`).
+pub(crate) fn sobol_point_bits(index: u32) -> (u32, u32) {
+    (sobol_dimension_0(index), sobol_dimension_1(index))
+}
+
 /// Sobol dimension 0 (van der Corput) as a 32-bit fraction.
 #[inline(always)]
 fn sobol_dimension_0(index: u32) -> u32 {
@@ -416,26 +421,6 @@ static SOBOL_DIMENSION_1_TABLE: [u32; SOBOL_TABLE_SIZE] = {
     let mut index = 0;
     while index < SOBOL_TABLE_SIZE {
         table[index] = sobol_dimension_1_by_bits(index as u32);
-        index += 1;
-    }
-    table
-};
-
-/// [`sobol_dimension_1`] with its bits reversed, as Owen scrambling takes
-/// it (from a table for the first [`SOBOL_TABLE_SIZE`] points).
-#[inline(always)]
-fn sobol_dimension_1_reversed(index: u32) -> u32 {
-    match SOBOL_DIMENSION_1_REVERSED_TABLE.get(index as usize) {
-        Some(&value) => value,
-        None => sobol_dimension_1_by_bits(index).reverse_bits(),
-    }
-}
-
-static SOBOL_DIMENSION_1_REVERSED_TABLE: [u32; SOBOL_TABLE_SIZE] = {
-    let mut table = [0u32; SOBOL_TABLE_SIZE];
-    let mut index = 0;
-    while index < SOBOL_TABLE_SIZE {
-        table[index] = sobol_dimension_1_by_bits(index as u32).reverse_bits();
         index += 1;
     }
     table
@@ -491,263 +476,6 @@ impl OwenScrambledSobol {
             unit_from_u32(owen_scramble(sobol_dimension_0(index), self.seed_x)),
             unit_from_u32(owen_scramble(sobol_dimension_1(index), self.seed_y)),
         )
-    }
-
-    /// [`concentric_disc`] of points `first .. first + DISC_POINT_BATCH`:
-    /// the soft-shadow disc points, made four at a time in vector lanes
-    /// (the scrambles, the disc map and the conversions all in AVX2
-    /// registers) where the CPU has AVX2, one at a time otherwise. The same
-    /// bits either way.
-    #[inline(always)]
-    pub fn disc_point_batch(&self, first: u32) -> [DVec2; DISC_POINT_BATCH] {
-        #[cfg(target_arch = "x86_64")]
-        if crate::cpu_features::has_avx2_and_fma() {
-            // SAFETY: the CPU has AVX2 and FMA.
-            let (x, y) = unsafe { disc_point_batch_avx2(self, first) };
-            return std::array::from_fn(|lane| DVec2::new(x[lane], y[lane]));
-        }
-        std::array::from_fn(|lane| concentric_disc(self.point(first.wrapping_add(lane as u32))))
-    }
-
-    /// [`OwenScrambledSobol::disc_point_batch`] of `batches` batches
-    /// (at most [`DISC_POINTS_PER_CHUNK`] points) from point `first` on,
-    /// made in one loop: the batches do not wait on each other, so the
-    /// CPU overlaps one's chain of multiplications (the sine and cosine
-    /// polynomials) with the next one's, which batch after batch between
-    /// shadow rays it could not. The same bits.
-    #[inline(always)]
-    pub fn disc_point_chunk(&self, first: u32, batches: usize) -> DiscPointChunk {
-        debug_assert!(batches * DISC_POINT_BATCH <= DISC_POINTS_PER_CHUNK);
-        #[cfg(target_arch = "x86_64")]
-        if crate::cpu_features::has_avx2_and_fma() {
-            // SAFETY: the CPU has AVX2 and FMA.
-            return unsafe { disc_point_chunk_avx2(self, first, batches) };
-        }
-        let mut chunk = DiscPointChunk::default();
-        for index in 0..batches * DISC_POINT_BATCH {
-            let point = concentric_disc(self.point(first.wrapping_add(index as u32)));
-            (chunk.x[index], chunk.y[index]) = (point.x, point.y);
-        }
-        chunk
-    }
-}
-
-/// Points a [`DiscPointChunk`] holds.
-pub const DISC_POINTS_PER_CHUNK: usize = 4 * DISC_POINT_BATCH;
-
-/// Disc points made together ([`OwenScrambledSobol::disc_point_chunk`]):
-/// point `i` is `(x[i], y[i])`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct DiscPointChunk {
-    pub x: [f64; DISC_POINTS_PER_CHUNK],
-    pub y: [f64; DISC_POINTS_PER_CHUNK],
-}
-
-/// Area-preserving map from the unit square to the unit disc (Shirley and
-/// Chiu's concentric mapping): strata of the square stay compact on the disc.
-#[inline(always)]
-pub fn concentric_disc(u: DVec2) -> DVec2 {
-    let offset = u * 2.0 - DVec2::ONE;
-    if offset == DVec2::ZERO {
-        return DVec2::ZERO;
-    }
-    // The angle is pi/4 (y/x) in the left and right quarters, and pi/2 -
-    // pi/4 (x/y) in the others, whose cosine and sine are the sine and
-    // cosine of pi/4 (x/y): either way an angle within pi/4 of zero.
-    if offset.x.abs() > offset.y.abs() {
-        let (sine, cosine) = sin_cos_within_quarter_pi(std::f64::consts::FRAC_PI_4 * (offset.y / offset.x));
-        DVec2::new(cosine, sine) * offset.x
-    } else {
-        let (sine, cosine) = sin_cos_within_quarter_pi(std::f64::consts::FRAC_PI_4 * (offset.x / offset.y));
-        DVec2::new(sine, cosine) * offset.y
-    }
-}
-
-/// [`concentric_disc`] of several points side by side ([`Lane`]): each
-/// branch of the map is a select between values computed in every lane,
-/// and the chosen values are those the branches compute, so each lane has
-/// the bits of the scalar map (`batched_disc_points_are_the_bits_of_single_ones`).
-#[inline(always)]
-fn concentric_disc_lanes<T: Lane>(u_x: T, u_y: T) -> (T, T) {
-    let (one, two, zero) = (u_x.constant(1.0), u_x.constant(2.0), u_x.constant(0.0));
-    let offset_x = u_x * two - one;
-    let offset_y = u_y * two - one;
-    // The angle is pi/4 (y/x) in the left and right quarters, and pi/2 -
-    // pi/4 (x/y) in the others, whose cosine and sine are the sine and
-    // cosine of pi/4 (x/y): either way an angle within pi/4 of zero.
-    let sideways = offset_x.abs().greater_than(offset_y.abs());
-    let along = T::select(sideways, offset_x, offset_y);
-    let across = T::select(sideways, offset_y, offset_x);
-    // At the centre the ratio is 0/0, NaN until the last select puts the
-    // centre there. (Selecting a finite ratio first would let the compiler
-    // turn the select into a branch around the division.)
-    let centre = T::both(offset_x.equal(zero), offset_y.equal(zero));
-    let angle = u_x.constant(std::f64::consts::FRAC_PI_4) * (across / along);
-    let (sine, cosine) = sin_cos_within_quarter_pi_lanes(angle);
-    let x = T::select(sideways, cosine, sine) * along;
-    let y = T::select(sideways, sine, cosine) * along;
-    (T::select(centre, zero, x), T::select(centre, zero, y))
-}
-
-/// Points a soft shadow's disc pattern makes at a time.
-pub const DISC_POINT_BATCH: usize = LANES;
-
-/// [`concentric_disc_lanes`] in AVX registers, for the tests of the lanes
-/// on their own. Callers must have checked that the CPU has AVX2 and FMA.
-#[cfg(all(test, target_arch = "x86_64"))]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn concentric_disc_lanes_avx2(
-    u_x: [f64; DISC_POINT_BATCH],
-    u_y: [f64; DISC_POINT_BATCH],
-) -> ([f64; DISC_POINT_BATCH], [f64; DISC_POINT_BATCH]) {
-    use crate::geometry::lanes::avx::F64x4Avx;
-    // SAFETY: the caller checked the CPU.
-    let (x, y) = concentric_disc_lanes(unsafe { F64x4Avx::load(u_x) }, unsafe { F64x4Avx::load(u_y) });
-    (x.to_array(), y.to_array())
-}
-
-/// [`OwenScrambledSobol::disc_point_batch`] in AVX2 registers: the eight
-/// 32-bit Sobol values of four points (both dimensions) are scrambled in
-/// one register, turned into fractions, and mapped to the disc by
-/// [`concentric_disc_lanes`] in AVX lanes. Compiled for AVX2 and FMA; the
-/// optimiser keeps it a function of its own (one call per four points,
-/// from either build of the pixel loop). Callers must have checked that
-/// the CPU has both.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline]
-unsafe fn disc_point_batch_avx2(
-    sequence: &OwenScrambledSobol,
-    first: u32,
-) -> ([f64; DISC_POINT_BATCH], [f64; DISC_POINT_BATCH]) {
-    // SAFETY: the caller checked the CPU.
-    let (x, y) = unsafe { disc_point_lanes_avx2(sequence, first) };
-    (x.to_array(), y.to_array())
-}
-
-/// [`OwenScrambledSobol::disc_point_chunk`] in AVX2 registers: `batches`
-/// of [`disc_point_batch_avx2`]'s work in one loop. Callers must have
-/// checked that the CPU has AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline(never)]
-unsafe fn disc_point_chunk_avx2(sequence: &OwenScrambledSobol, first: u32, batches: usize) -> DiscPointChunk {
-    let mut chunk = DiscPointChunk::default();
-    for batch in 0..batches.min(DISC_POINTS_PER_CHUNK / DISC_POINT_BATCH) {
-        let start = batch * DISC_POINT_BATCH;
-        // SAFETY: the caller checked the CPU.
-        let (x, y) = unsafe { disc_point_lanes_avx2(sequence, first.wrapping_add(start as u32)) };
-        chunk.x[start..start + DISC_POINT_BATCH].copy_from_slice(&x.to_array());
-        chunk.y[start..start + DISC_POINT_BATCH].copy_from_slice(&y.to_array());
-    }
-    chunk
-}
-
-/// The work of [`disc_point_batch_avx2`], as lanes: inlined into the
-/// AVX2 functions that call it (not compiled for AVX2 on its own).
-///
-/// # Safety
-/// The CPU must have AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn disc_point_lanes_avx2(
-    sequence: &OwenScrambledSobol,
-    first: u32,
-) -> (
-    crate::geometry::lanes::avx::F64x4Avx,
-    crate::geometry::lanes::avx::F64x4Avx,
-) {
-    use crate::geometry::lanes::avx::F64x4Avx;
-    use std::arch::x86_64::*;
-    let index = |lane: u32| first.wrapping_add(lane);
-    // Lanes 0-3: dimension 0 of the four points; lanes 4-7: dimension 1;
-    // both with their bits reversed, as the scramble takes them (dimension
-    // 0 is the index reversed, so reversed it is the index).
-    let reversed_values = [
-        index(0),
-        index(1),
-        index(2),
-        index(3),
-        sobol_dimension_1_reversed(index(0)),
-        sobol_dimension_1_reversed(index(1)),
-        sobol_dimension_1_reversed(index(2)),
-        sobol_dimension_1_reversed(index(3)),
-    ];
-    let (seed_x, seed_y) = (sequence.seed_x as i32, sequence.seed_y as i32);
-    // SAFETY: the caller checked the CPU; the loads read 8 u32s.
-    let scrambled = unsafe {
-        // owen_scramble: the Laine-Karras hash of the reversed value,
-        // reversed back.
-        let mut x = _mm256_loadu_si256(reversed_values.as_ptr().cast());
-        x = _mm256_add_epi32(
-            x,
-            _mm256_setr_epi32(seed_x, seed_x, seed_x, seed_x, seed_y, seed_y, seed_y, seed_y),
-        );
-        for factor in LAINE_KARRAS_FACTORS {
-            x = _mm256_xor_si256(x, _mm256_mullo_epi32(x, _mm256_set1_epi32(factor as i32)));
-        }
-        reverse_bits_avx2(x)
-    };
-    // SAFETY: as above.
-    let (u_x, u_y) = unsafe {
-        (
-            F64x4Avx::from_register(fraction_avx2(_mm256_castsi256_si128(scrambled))),
-            F64x4Avx::from_register(fraction_avx2(_mm256_extracti128_si256::<1>(scrambled))),
-        )
-    };
-    concentric_disc_lanes(u_x, u_y)
-}
-
-/// Bit reversal of each 32-bit lane: bytes reversed in each lane, and the
-/// bits of each byte reversed by two nibble tables. (Inlined into AVX2
-/// functions.)
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn reverse_bits_avx2(v: std::arch::x86_64::__m256i) -> std::arch::x86_64::__m256i {
-    use std::arch::x86_64::*;
-    // SAFETY: the caller checked the CPU; the intrinsics compute on
-    // registers.
-    unsafe {
-        let byte_order = _mm256_setr_epi8(
-            3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12, 3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15,
-            14, 13, 12,
-        );
-        // Nibble n reversed, in the low and in the high nibble.
-        let low_reversed = _mm256_setr_epi8(
-            0x0, 0x8, 0x4, 0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf, 0x0, 0x8, 0x4,
-            0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf,
-        );
-        let high_reversed = _mm256_slli_epi16::<4>(low_reversed);
-        let nibble = _mm256_set1_epi8(0x0f);
-        let swapped = _mm256_shuffle_epi8(v, byte_order);
-        let low = _mm256_and_si256(swapped, nibble);
-        let high = _mm256_and_si256(_mm256_srli_epi16::<4>(swapped), nibble);
-        _mm256_or_si256(
-            _mm256_shuffle_epi8(high_reversed, low),
-            _mm256_shuffle_epi8(low_reversed, high),
-        )
-    }
-}
-
-/// `unit_from_u32` of four 32-bit lanes exactly: u32 -> f64 (through i32
-/// with the top bit flipped, plus 2^31), times 2^-32. (Inlined into AVX2
-/// functions.)
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn fraction_avx2(half: std::arch::x86_64::__m128i) -> std::arch::x86_64::__m256d {
-    use std::arch::x86_64::*;
-    // SAFETY: the caller checked the CPU; the intrinsics compute on
-    // registers.
-    unsafe {
-        let signed = _mm_xor_si128(half, _mm_set1_epi32(i32::MIN));
-        let value = _mm256_add_pd(_mm256_cvtepi32_pd(signed), _mm256_set1_pd(2_147_483_648.0));
-        _mm256_mul_pd(value, _mm256_set1_pd(1.0 / 4_294_967_296.0))
     }
 }
 
@@ -978,111 +706,5 @@ mod tests {
         let mean: f64 = (0..n).map(|i| key(i).uniform(0)).sum::<f64>() / f64::from(n);
         // Standard error of the mean is 1/sqrt(12 n) ~ 0.0009; allow 5 sigma.
         assert!((mean - 0.5).abs() < 0.0046, "{mean}");
-    }
-
-    /// Points of the unit square that exercise every branch of the
-    /// concentric map: the centre, the diagonals, the edges, and Owen-
-    /// scrambled Sobol points.
-    fn square_points() -> Vec<DVec2> {
-        let mut points = vec![
-            DVec2::splat(0.5),
-            DVec2::ZERO,
-            DVec2::new(1.0, 0.5),
-            DVec2::new(0.5, 0.0),
-            DVec2::new(0.75, 0.75),
-            DVec2::new(0.25, 0.75),
-            DVec2::new(0.5, 0.9),
-            DVec2::new(0.1, 0.5),
-        ];
-        for scramble in [0u32, 1, 0xdead_beef] {
-            points.extend((0..64).map(|index| OwenScrambledSobol::new(scramble).point(index)));
-        }
-        points
-    }
-
-    #[test]
-    fn batched_disc_points_are_the_bits_of_single_ones() {
-        for chunk in square_points().chunks_exact(DISC_POINT_BATCH) {
-            let u: [DVec2; DISC_POINT_BATCH] = chunk.try_into().expect("a chunk of the batch size");
-            let single = u.map(concentric_disc);
-            for lane in 0..DISC_POINT_BATCH {
-                // The lane form on one number, against the branching map.
-                let (x, y) = concentric_disc_lanes(u[lane].x, u[lane].y);
-                assert_eq!(x.to_bits(), single[lane].x.to_bits(), "{:?}", u[lane]);
-                assert_eq!(y.to_bits(), single[lane].y.to_bits(), "{:?}", u[lane]);
-            }
-            #[cfg(target_arch = "x86_64")]
-            if crate::cpu_features::has_avx2_and_fma() {
-                // SAFETY: the features were detected just above.
-                let (x, y) = unsafe { concentric_disc_lanes_avx2(u.map(|p| p.x), u.map(|p| p.y)) };
-                for lane in 0..DISC_POINT_BATCH {
-                    assert_eq!(x[lane].to_bits(), single[lane].x.to_bits(), "{:?}", u[lane]);
-                    assert_eq!(y[lane].to_bits(), single[lane].y.to_bits(), "{:?}", u[lane]);
-                }
-            }
-        }
-        assert_eq!(concentric_disc(DVec2::splat(0.5)), DVec2::ZERO);
-    }
-
-    #[test]
-    fn batched_sobol_points_are_the_bits_of_single_ones() {
-        for scramble in [0u32, 7, u32::MAX] {
-            let sequence = OwenScrambledSobol::new(scramble);
-            for first in [0u32, 4, 100, 1020, 1022, u32::MAX - 2] {
-                // Whichever form this CPU takes (AVX2 registers, or one
-                // point at a time).
-                let disc = sequence.disc_point_batch(first);
-                for (lane, point) in disc.iter().enumerate() {
-                    let single = concentric_disc(sequence.point(first.wrapping_add(lane as u32)));
-                    assert_eq!(point.x.to_bits(), single.x.to_bits());
-                    assert_eq!(point.y.to_bits(), single.y.to_bits());
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn disc_point_chunks_are_the_bits_of_single_points() {
-        for scramble in [0u32, 7, u32::MAX] {
-            let sequence = OwenScrambledSobol::new(scramble);
-            for first in [0u32, 16, 48, 1016, u32::MAX - 14] {
-                for batches in 1..=DISC_POINTS_PER_CHUNK / DISC_POINT_BATCH {
-                    // Whichever form this CPU takes.
-                    let chunk = sequence.disc_point_chunk(first, batches);
-                    for index in 0..DISC_POINTS_PER_CHUNK {
-                        let (x, y) = (chunk.x[index], chunk.y[index]);
-                        if index >= batches * DISC_POINT_BATCH {
-                            assert_eq!((x, y), (0.0, 0.0), "made past the batches asked for");
-                            continue;
-                        }
-                        let single = concentric_disc(sequence.point(first.wrapping_add(index as u32)));
-                        assert_eq!(
-                            (x.to_bits(), y.to_bits()),
-                            (single.x.to_bits(), single.y.to_bits())
-                        );
-                    }
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn concentric_map_stays_in_the_disc_and_keeps_area() {
-        let n = 64;
-        let mut inner = 0;
-        for i in 0..n * n {
-            let u = DVec2::new(
-                (f64::from(i % n) + 0.5) / f64::from(n),
-                (f64::from(i / n) + 0.5) / f64::from(n),
-            );
-            let p = concentric_disc(u);
-            assert!(p.length() <= 1.0 + 1e-12);
-            if p.length() < 0.5f64.sqrt() {
-                inner += 1;
-            }
-        }
-        // Half the area lies within radius sqrt(1/2).
-        let fraction = f64::from(inner) / f64::from(n * n);
-        assert!((fraction - 0.5).abs() < 0.02, "{fraction}");
     }
 }

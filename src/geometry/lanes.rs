@@ -219,15 +219,6 @@ pub mod avx {
             F64x4Avx(unsafe { _mm256_loadu_pd(values.as_ptr()) })
         }
 
-        /// The lanes of an AVX register.
-        ///
-        /// # Safety
-        /// The CPU must have AVX2 and FMA (as for [`F64x4Avx::load`]).
-        #[inline(always)]
-        pub unsafe fn from_register(register: __m256d) -> F64x4Avx {
-            F64x4Avx(register)
-        }
-
         /// The four lanes as numbers.
         #[inline(always)]
         pub fn to_array(self) -> [f64; LANES] {

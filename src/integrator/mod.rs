@@ -8,6 +8,7 @@
 //! here knows about files, pixels or threads.
 
 pub mod differentials;
+pub mod disc_pattern;
 pub mod media;
 pub mod visibility;
 pub mod whitted;

@@ -23,6 +23,7 @@ use glam::DVec3;
 
 use super::RayCounts;
 use super::differentials::{self, OffsetHits};
+use super::disc_pattern::{DISC_POINT_BATCH, DiscPointChunk};
 use super::media::MediumStack;
 use super::visibility::{
     ADAPTIVE_SHADOW_REPLICATES, DiscPoints, MIN_ADAPTIVE_SHADOW_RAYS, ShadowRays, VisibilityEstimate,
@@ -35,7 +36,7 @@ use crate::geometry::lanes::Lane;
 use crate::geometry::math::orthonormal_basis;
 use crate::geometry::ray::{POSITION_ERROR_ULPS, Ray, RayDifferential, SurfacePoint};
 use crate::render::{RenderSettings, SampleBudget};
-use crate::sampling::{DISC_POINT_BATCH, DiscPointChunk, FIRST_SHADING_DIMENSION, SampleKey};
+use crate::sampling::{FIRST_SHADING_DIMENSION, SampleKey};
 use crate::shading::fresnel::{fresnel_dielectric, reflect, refracted_cosine};
 use crate::shading::light::Light;
 use crate::shading::material::Material;
