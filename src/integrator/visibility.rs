@@ -252,10 +252,10 @@ fn chord_distance_cutting(fraction: f64) -> f64 {
 /// The early exit's bias for rtx's own disc points: the mean of the
 /// early-exit estimate minus the true visibility `v`, for a straight
 /// occluder edge across the light's disc (the common penumbra: a blocker
-/// much larger than the light), averaged over `scrambles` Owen scrambles
-/// and as many edge directions. Independent rays have the closed form
+/// much larger than the light), averaged over `scrambles` rotations of
+/// the pattern and as many edge directions. Independent rays have the closed form
 /// [`early_exit_bias`]; the stratified points differ, because the first
-/// 15 points of a scrambled Sobol sequence cover the disc evenly, so a
+/// 15 points of the rotated Sobol pattern cover the disc evenly, so a
 /// blocked sliver is found more often than by 15 independent rays.
 pub fn early_exit_bias_of_disc_points(v: f64, ray_count: u32, scrambles: u32) -> f64 {
     let blocked = 1.0 - v;
