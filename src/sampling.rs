@@ -14,9 +14,11 @@
 //!   with hash-based Owen scrambling (Burley 2020). Every power-of-two prefix
 //!   is a (0,m,2)-net, so any prefix of the samples is well spread.
 //!
-//! Soft shadows draw their disc points from the Owen-scrambled Sobol sequence
-//! too, so the report's early exit, which looks only at the first 15 or 40
-//! rays, sees points spread over the whole disc rather than one corner of it.
+//! Soft shadows draw their disc points from the (unscrambled) Sobol sequence
+//! too, read in the disc's area and angle coordinates and rotated per query
+//! (`integrator::disc_pattern`), so the report's early exit, which looks
+//! only at the first 15 or 40 rays, sees points spread over the whole disc
+//! rather than one corner of it.
 
 use glam::DVec2;
 

@@ -115,6 +115,14 @@ pub fn unit_circle_point(turns: f64) -> DVec2 {
     }
 }
 
+/// Values `at .. at + DISC_POINT_BATCH` of a column of the table. (A
+/// function, not a closure: a closure the optimiser left out of line
+/// would not be compiled for the AVX2 function that uses it.)
+#[inline(always)]
+fn four_from(values: &[f64; TABLED_DISC_POINTS], at: usize) -> [f64; DISC_POINT_BATCH] {
+    std::array::from_fn(|lane| values[at + lane])
+}
+
 /// The soft-shadow disc pattern as one query sees it: the pattern's points
 /// shifted and turned by the query's rotation, on the unit disc.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -138,14 +146,10 @@ impl DiscPoints {
     /// Point `index` of the pattern.
     #[inline(always)]
     pub fn point(&self, index: u32) -> DVec2 {
-        let (area, direction) = match UNROTATED_POINTS.area.get(index as usize) {
-            Some(&area) => {
-                let table = &*UNROTATED_POINTS;
-                (
-                    area,
-                    DVec2::new(table.cos[index as usize], table.sin[index as usize]),
-                )
-            }
+        let table = &*UNROTATED_POINTS;
+        let at = index as usize;
+        let (area, direction) = match table.area.get(at) {
+            Some(&area) => (area, DVec2::new(table.cos[at], table.sin[at])),
             None => unrotated_point(index),
         };
         let (x, y) = self.rotated(area, direction.x, direction.y);
@@ -207,17 +211,14 @@ impl DiscPoints {
         chunk: &mut DiscPointChunk,
     ) {
         use crate::geometry::lanes::avx::F64x4Avx;
-        let lanes = |values: &[f64; TABLED_DISC_POINTS], at: usize| -> [f64; DISC_POINT_BATCH] {
-            std::array::from_fn(|lane| values[at + lane])
-        };
         for batch in (0..count).step_by(DISC_POINT_BATCH) {
             let at = start + batch;
             // SAFETY: the caller checked the CPU.
             let (area, cos, sin) = unsafe {
                 (
-                    F64x4Avx::load(lanes(&table.area, at)),
-                    F64x4Avx::load(lanes(&table.cos, at)),
-                    F64x4Avx::load(lanes(&table.sin, at)),
+                    F64x4Avx::load(four_from(&table.area, at)),
+                    F64x4Avx::load(four_from(&table.cos, at)),
+                    F64x4Avx::load(four_from(&table.sin, at)),
                 )
             };
             let (x, y) = self.rotated(area, cos, sin);
