@@ -7,8 +7,6 @@
 
 use glam::DVec3;
 
-use super::lanes::Lane;
-
 /// `sqrt` of a value that rounding may have pushed a little below zero.
 pub fn safe_sqrt(x: f64) -> f64 {
     x.max(0.0).sqrt()
@@ -46,21 +44,13 @@ pub fn orthonormal_basis(normal: DVec3) -> (DVec3, DVec3) {
 
 /// `(sin x, cos x)` for `|x| <= pi/4`, within about one ulp: the fdlibm
 /// kernel polynomials (degree 13 for sine, 14 for cosine), which need no
-/// range reduction on this interval. The concentric disc map only ever asks
-/// for angles in it, and a polynomial there costs a fraction of libm's
-/// general `sin_cos` (which reduces the argument and branches on its size).
-#[inline(always)]
-pub fn sin_cos_within_quarter_pi(x: f64) -> (f64, f64) {
-    debug_assert!(x.abs() <= std::f64::consts::FRAC_PI_4 * (1.0 + 1e-15));
-    sin_cos_within_quarter_pi_lanes(x)
-}
-
-/// [`sin_cos_within_quarter_pi`] of one number or of four side by side
-/// ([`Lane`]): the same operations, so the same bits in every lane.
+/// range reduction on this interval. The soft-shadow disc pattern asks only
+/// for angles in it (`integrator::disc_pattern`), and the polynomials give
+/// the same bits on every platform, where libm's `sin_cos` may not.
 // The coefficients are written as fdlibm prints them, past f64 precision.
 #[allow(clippy::excessive_precision)]
-#[inline(always)]
-pub fn sin_cos_within_quarter_pi_lanes<T: Lane>(x: T) -> (T, T) {
+pub fn sin_cos_within_quarter_pi(x: f64) -> (f64, f64) {
+    debug_assert!(x.abs() <= std::f64::consts::FRAC_PI_4 * (1.0 + 1e-15));
     const S: [f64; 6] = [
         -1.666_666_666_666_663_243_48e-1,
         8.333_333_333_322_489_461_24e-3,
@@ -77,17 +67,14 @@ pub fn sin_cos_within_quarter_pi_lanes<T: Lane>(x: T) -> (T, T) {
         2.087_572_321_298_174_827_90e-9,
         -1.135_964_755_778_819_482_65e-11,
     ];
-    let s = S.map(|coefficient| x.constant(coefficient));
-    let c = C.map(|coefficient| x.constant(coefficient));
     let z = x * x;
-    let sine_tail = s[1] + z * (s[2] + z * (s[3] + z * (s[4] + z * s[5])));
-    let sine = x + x * z * (s[0] + z * sine_tail);
-    let cosine_tail = z * (c[0] + z * (c[1] + z * (c[2] + z * (c[3] + z * (c[4] + z * c[5])))));
+    let sine_tail = S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])));
+    let sine = x + x * z * (S[0] + z * sine_tail);
+    let cosine_tail = z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
     // 1 - z/2 + z^2 r, with the rounding of 1 - z/2 carried separately.
-    let one = x.constant(1.0);
-    let half = x.constant(0.5) * z;
-    let w = one - half;
-    let cosine = w + (((one - w) - half) + z * cosine_tail);
+    let half = 0.5 * z;
+    let w = 1.0 - half;
+    let cosine = w + (((1.0 - w) - half) + z * cosine_tail);
     (sine, cosine)
 }
 

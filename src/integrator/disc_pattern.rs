@@ -56,7 +56,7 @@ pub struct DiscPointChunk {
 /// (500). Points past it, which only larger ray counts reach (the
 /// convergence analyses'), are worked out when asked for. They use the
 /// same function, so they get the same bits.
-pub const TABLED_DISC_POINTS: usize = 1024;
+const TABLED_DISC_POINTS: usize = 1024;
 
 /// The pattern's points before any query's rotation: per point `u` (the
 /// squared radius) and the unit direction, one array each, so that four
@@ -96,7 +96,7 @@ fn unrotated_point(index: u32) -> (f64, DVec2) {
 /// quadrant's middle plus an angle within pi/4 of it, whose sine and cosine
 /// the disc pattern's polynomials give, turned by pi/4 and then by whole
 /// quadrants (exact).
-pub fn unit_circle_point(turns: f64) -> DVec2 {
+fn unit_circle_point(turns: f64) -> DVec2 {
     debug_assert!((0.0..1.0).contains(&turns));
     let quarters = turns * 4.0;
     // A truncation, not `floor` (a library call on baseline x86-64):
@@ -157,8 +157,8 @@ impl DiscPoints {
     }
 
     /// Points `first .. first + DISC_POINT_BATCH` of the pattern:
-    /// [`DiscPoints::point`] of each, bit for bit.
-    #[inline(always)]
+    /// [`DiscPoints::point`] of each, bit for bit (for tests).
+    #[cfg(test)]
     pub fn point_batch(&self, first: u32) -> [DVec2; DISC_POINT_BATCH] {
         let chunk = self.point_chunk(first, 1);
         std::array::from_fn(|lane| DVec2::new(chunk.x[lane], chunk.y[lane]))
