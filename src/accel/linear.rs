@@ -920,7 +920,7 @@ impl LinearScan {
         use crate::geometry::lanes::Lane;
         use crate::geometry::lanes::avx::F64x4Avx;
         use crate::geometry::shapes::line_passes_wide_of;
-        let (origin, direction) = (ray.origin, ray.direction);
+        let (origin, direction) = ray.read_field_by_field();
         // SAFETY (every `load` below): the function runs only where the
         // CPU has AVX2 and FMA.
         let zero = unsafe { F64x4Avx::load([0.0; LANES]) };
