@@ -73,9 +73,13 @@ impl Camera {
     #[inline]
     unsafe fn directions_through_avx2(&self, film: &[(f64, f64); LANES]) -> [DVec3; LANES] {
         use crate::geometry::lanes::avx::F64x4Avx;
+        // Each number read on its own: the pairs were just stored, and a
+        // 32-byte load across two of them (which the optimiser makes of
+        // the gather) waits until they reach the cache.
         let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
         for lane in 0..LANES {
-            (x[lane], y[lane]) = film[lane];
+            x[lane] = crate::geometry::lanes::read_number_alone(&film[lane].0);
+            y[lane] = crate::geometry::lanes::read_number_alone(&film[lane].1);
         }
         // SAFETY: the caller checked the CPU.
         let [dx, dy, dz] = unsafe { self.direction_through(F64x4Avx::load(x), F64x4Avx::load(y)) };

@@ -96,16 +96,20 @@ impl World {
 
     /// The nearest `(t, part, primitive)` along each of [`PACKET_RAYS`]
     /// rays that leave one origin (a pinhole camera's rays), as
-    /// [`World::intersect`] finds it, when the accelerator tests such rays
-    /// side by side; `None` when it does not (then intersect each ray).
-    /// [`World::hit_at`] makes the full hit.
+    /// [`World::intersect`] finds it, written to `nearest` when the
+    /// accelerator tests such rays side by side (then `true`); `false`
+    /// when it does not (then intersect each ray). [`World::hit_at`] makes
+    /// the full hit. (Written in place rather than returned: the array
+    /// returned was copied whole, as 32-byte loads of the numbers just
+    /// stored, which wait until those stores reach the cache.)
     #[inline(always)]
     pub fn nearest_from_one_origin(
         &self,
         rays: &[Ray; PACKET_RAYS],
-    ) -> Option<[Option<(f64, u32, u32)>; PACKET_RAYS]> {
+        nearest: &mut [Option<(f64, u32, u32)>; PACKET_RAYS],
+    ) -> bool {
         self.accelerator
-            .intersect_from_one_origin(&self.primitives, &self.shared, rays)
+            .intersect_from_one_origin(&self.primitives, &self.shared, rays, nearest)
     }
 
     /// Whether anything lies along `ray` within `(0, ray.t_max)`.

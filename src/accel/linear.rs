@@ -434,7 +434,8 @@ impl LinearScan {
     }
 
     /// [`LinearScan::intersect`] of [`PACKET_RAYS`] rays that leave one
-    /// origin (a pinhole camera's rays): the same answers, bit for bit.
+    /// origin (a pinhole camera's rays), written to `nearest`: the same
+    /// answers, bit for bit.
     /// Where the CPU has AVX2, the four rays go through the sphere and
     /// plane lists, and the capped hyperboloids of the general list, side
     /// by side in vector lanes (the origin's part of each test done once
@@ -445,14 +446,17 @@ impl LinearScan {
         primitives: &[Primitive],
         shared: &SharedGeometry,
         rays: &[Ray; PACKET_RAYS],
-    ) -> [Nearest; PACKET_RAYS] {
+        nearest: &mut [Nearest; PACKET_RAYS],
+    ) {
         debug_assert!(rays.iter().all(|ray| ray.origin == rays[0].origin));
         #[cfg(target_arch = "x86_64")]
         if crate::cpu_features::has_avx2_and_fma() {
             // SAFETY: the CPU has AVX2 and FMA.
-            return unsafe { self.intersect_from_one_origin_avx2(primitives, shared, rays) };
+            return unsafe { self.intersect_from_one_origin_avx2(primitives, shared, rays, nearest) };
         }
-        std::array::from_fn(|lane| self.intersect(primitives, shared, &rays[lane]))
+        for lane in 0..PACKET_RAYS {
+            nearest[lane] = self.intersect(primitives, shared, &rays[lane]);
+        }
     }
 
     /// [`LinearScan::intersect_from_one_origin`] in AVX2 registers, a
@@ -486,7 +490,8 @@ impl LinearScan {
         primitives: &[Primitive],
         shared: &SharedGeometry,
         rays: &[Ray; PACKET_RAYS],
-    ) -> [Nearest; PACKET_RAYS] {
+        nearest: &mut [Nearest; PACKET_RAYS],
+    ) {
         use crate::geometry::lanes::Lane;
         use crate::geometry::lanes::avx::F64x4Avx;
         const EVERY_LANE: u32 = (1 << PACKET_RAYS) - 1;
@@ -504,7 +509,7 @@ impl LinearScan {
         let directions = VectorLanes { x: dx, y: dy, z: dz };
         let a = dx * dx + dy * dy + dz * dz;
         let a_per_lane = a.to_array();
-        let mut nearest: [Nearest; PACKET_RAYS] = [None; PACKET_RAYS];
+        *nearest = [None; PACKET_RAYS];
         let mut limited = *rays;
         for scanned in &self.spheres {
             let sphere = &scanned.sphere;
@@ -526,7 +531,7 @@ impl LinearScan {
                 &h.to_array(),
                 missed,
                 &mut limited,
-                &mut nearest,
+                nearest,
             );
         }
         if !self.planes.is_empty() {
@@ -627,7 +632,6 @@ impl LinearScan {
                 }
             }
         }
-        nearest
     }
 
     /// Prepares `bundle` for shadow rays from `origin` to targets within
@@ -1224,7 +1228,9 @@ mod tests {
                         }
                         ray
                     });
-                    let side_by_side = scan.intersect_from_one_origin(primitives, &shared, &rays);
+                    // Filled with a hit no test gives, so that a lane left unwritten fails.
+                    let mut side_by_side = [Some((-1.0, u32::MAX, u32::MAX)); PACKET_RAYS];
+                    scan.intersect_from_one_origin(primitives, &shared, &rays, &mut side_by_side);
                     for lane in 0..PACKET_RAYS {
                         let alone = scan.intersect(primitives, &shared, &rays[lane]);
                         assert_eq!(side_by_side[lane], alone, "scale {scale}, {:?}", rays[lane]);
@@ -1374,7 +1380,8 @@ mod tests {
                     }
                     ray
                 });
-                let side_by_side = scan.intersect_from_one_origin(&primitives, &shared, &rays);
+                let mut side_by_side = [Some((-1.0, u32::MAX, u32::MAX)); PACKET_RAYS];
+                scan.intersect_from_one_origin(&primitives, &shared, &rays, &mut side_by_side);
                 for lane in 0..PACKET_RAYS {
                     let alone = scan.intersect(&primitives, &shared, &rays[lane]);
                     assert_eq!(side_by_side[lane], alone, "scale {scale}, {:?}", rays[lane]);

@@ -183,20 +183,24 @@ impl Accelerator {
         }
     }
 
-    /// The nearest hits of [`PACKET_RAYS`] rays that leave one origin, when
-    /// this accelerator tests such rays side by side (the linear scan):
-    /// each [`Accelerator::intersect`]'s answer, bit for bit. `None` from
-    /// the trees, which test each ray on its own.
+    /// The nearest hits of [`PACKET_RAYS`] rays that leave one origin,
+    /// written to `nearest` when this accelerator tests such rays side by
+    /// side (the linear scan): each [`Accelerator::intersect`]'s answer,
+    /// bit for bit. `false` from the trees, which test each ray on its own.
     #[inline(always)]
     pub fn intersect_from_one_origin(
         &self,
         primitives: &[Primitive],
         shared: &SharedGeometry,
         rays: &[Ray; PACKET_RAYS],
-    ) -> Option<[Option<(f64, u32, u32)>; PACKET_RAYS]> {
+        nearest: &mut [Option<(f64, u32, u32)>; PACKET_RAYS],
+    ) -> bool {
         match self {
-            Accelerator::Linear(scan) => Some(scan.intersect_from_one_origin(primitives, shared, rays)),
-            _ => None,
+            Accelerator::Linear(scan) => {
+                scan.intersect_from_one_origin(primitives, shared, rays, nearest);
+                true
+            }
+            _ => false,
         }
     }
 

@@ -20,6 +20,19 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
+/// `*value`, as one 8-byte load that the optimiser may not merge with its
+/// neighbours'. Numbers gathered into lanes (or read as pairs) right after
+/// they were stored one by one should be read so: a wider load that spans
+/// several recent stores cannot take its bytes from the store buffer and
+/// waits until they reach the cache, while an 8-byte load takes them from
+/// whichever single store wrote them, however wide (docs/performance.md,
+/// sixteenth round).
+#[inline(always)]
+pub fn read_number_alone(value: &f64) -> f64 {
+    // SAFETY: a reference is valid and aligned for the read.
+    unsafe { std::ptr::read_volatile(value) }
+}
+
 /// One `f64` or several side by side: arithmetic, constants, and lane-wise
 /// comparisons and selects (no branches, so that a lane type can compute
 /// every lane at once).
@@ -191,6 +204,19 @@ pub mod avx {
         _mm256_set1_epi64x, _mm256_set1_pd, _mm256_sqrt_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
     };
     use std::ops::{Add, Div, Mul, Neg, Sub};
+
+    /// `*value`, as one 8-byte load that the optimiser may not merge with its
+    /// neighbours'. Numbers gathered into lanes (or read as pairs) right after
+    /// they were stored one by one should be read so: a wider load that spans
+    /// several recent stores cannot take its bytes from the store buffer and
+    /// waits until they reach the cache, while an 8-byte load takes them from
+    /// whichever single store wrote them, however wide (docs/performance.md,
+    /// sixteenth round).
+    #[inline(always)]
+    pub fn read_number_alone(value: &f64) -> f64 {
+        // SAFETY: a reference is valid and aligned for the read.
+        unsafe { std::ptr::read_volatile(value) }
+    }
 
     use super::{LANES, Lane};
 

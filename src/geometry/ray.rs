@@ -38,19 +38,14 @@ pub struct Ray {
 }
 
 impl Ray {
-    /// The origin and direction, each number read on its own (an 8-byte
-    /// load, which the optimiser may not merge). Where the ray was just
-    /// written number by number, as the tracer writes a shadow ray, a
-    /// 16-byte load of a pair cannot take its bytes from the two stores
-    /// and waits for them to reach the cache; an 8-byte load takes them
-    /// from whichever store wrote them, however wide. For readers out of
-    /// line that start from a fresh ray (docs/performance.md, sixteenth
-    /// round).
+    /// The origin and direction, each number read on its own
+    /// ([`crate::geometry::lanes::read_number_alone`]). Where the ray was
+    /// just written number by number, as the tracer writes a shadow ray, a
+    /// 16-byte load of a pair waits for the two stores to reach the cache.
+    /// For readers out of line that start from a fresh ray.
     #[inline(always)]
     pub fn read_field_by_field(&self) -> (DVec3, DVec3) {
-        // SAFETY: each pointer comes from a reference to an `f64` field
-        // of `self`, valid and aligned for the read.
-        let read = |value: &f64| unsafe { std::ptr::read_volatile(value) };
+        use crate::geometry::lanes::read_number_alone as read;
         (
             DVec3::new(read(&self.origin.x), read(&self.origin.y), read(&self.origin.z)),
             DVec3::new(

@@ -552,26 +552,35 @@ fn camera_sample(settings: &RenderSettings, key: &SampleKey, offset: glam::DVec2
     }
 }
 
+/// [`PACKET_RAYS`] camera samples made together: their film positions,
+/// and their rays side by side in one array (the form
+/// [`World::nearest_from_one_origin`] reads, so they are written once and
+/// never copied whole: a copy reads the numbers just written as 32-byte
+/// loads, which wait until the narrower stores reach the cache).
+#[derive(Clone, Copy, Debug, Default)]
+struct CameraPacket {
+    film: [(f64, f64); PACKET_RAYS],
+    rays: [Ray; PACKET_RAYS],
+}
+
 /// [`camera_sample`] of [`PACKET_RAYS`] samples, their directions
-/// computed side by side: the same samples, bit for bit.
+/// computed side by side, written to `packet` (in place, not returned, for
+/// the reason [`CameraPacket`] gives): the same samples, bit for bit.
 #[inline(always)]
 fn camera_samples_side_by_side(
     settings: &RenderSettings,
     keys: &[SampleKey; PACKET_RAYS],
     offsets: &[glam::DVec2; PACKET_RAYS],
-) -> [CameraSample; PACKET_RAYS] {
+    packet: &mut CameraPacket,
+) {
     let camera = &settings.camera;
-    let mut film = [(0.0, 0.0); PACKET_RAYS];
     for lane in 0..PACKET_RAYS {
-        film[lane] = film_position(&keys[lane], offsets[lane]);
+        packet.film[lane] = film_position(&keys[lane], offsets[lane]);
     }
-    let directions = camera.directions_through(&film);
-    let mut samples = [CameraSample::default(); PACKET_RAYS];
+    let directions = camera.directions_through(&packet.film);
     for lane in 0..PACKET_RAYS {
-        samples[lane].film = film[lane];
-        samples[lane].ray = Ray::new(camera.eye, directions[lane]);
+        packet.rays[lane] = Ray::new(camera.eye, directions[lane]);
     }
-    samples
 }
 
 /// The colour a camera sample's ray brings back (its first hit already
@@ -584,7 +593,8 @@ fn trace_camera_sample<O: TraceObserver>(
     world: &World,
     settings: &RenderSettings,
     key: &SampleKey,
-    sample: &CameraSample,
+    film: (f64, f64),
+    ray: &Ray,
     known_first_hit: Option<Option<(f64, u32, u32)>>,
     spacing: f64,
     scratch: &mut TraceScratch,
@@ -592,21 +602,17 @@ fn trace_camera_sample<O: TraceObserver>(
     observer: &mut O,
 ) -> Color {
     if O::ACTIVE {
-        observer.sample_started(key.sample(), sample.film);
+        observer.sample_started(key.sample(), film);
     }
     let differential = if world.needs_footprints {
-        Some(
-            settings
-                .camera
-                .differential_at(sample.film.0, sample.film.1, spacing),
-        )
+        Some(settings.camera.differential_at(film.0, film.1, spacing))
     } else {
         None
     };
     let mut color = trace_camera_ray_with_first_hit(
         world,
         settings,
-        sample.ray,
+        *ray,
         known_first_hit,
         differential,
         key,
@@ -653,35 +659,27 @@ fn trace_pixel_samples<O: TraceObserver>(
     observer: &mut O,
 ) {
     let mut next = 0;
+    let mut packet = CameraPacket::default();
     while count - next >= PACKET_RAYS as u32 {
         let mut keys = [SampleKey::default(); PACKET_RAYS];
         let mut offsets = [glam::DVec2::ZERO; PACKET_RAYS];
         for lane in 0..PACKET_RAYS {
             (keys[lane], offsets[lane]) = samples.key_and_offset(next + lane as u32);
         }
-        let camera_samples = camera_samples_side_by_side(settings, &keys, &offsets);
-        let first_hits = if world.intersects_side_by_side() {
-            let mut rays = [Ray::default(); PACKET_RAYS];
-            for lane in 0..PACKET_RAYS {
-                rays[lane] = camera_samples[lane].ray;
-            }
-            world.nearest_from_one_origin(&rays)
-        } else {
-            None
-        };
+        camera_samples_side_by_side(settings, &keys, &offsets, &mut packet);
+        // Each lane's nearest hit, written in place by the side-by-side
+        // test where the world has one.
+        let mut first_hits = [None; PACKET_RAYS];
+        let hits_found =
+            world.intersects_side_by_side() && world.nearest_from_one_origin(&packet.rays, &mut first_hits);
         for lane in 0..PACKET_RAYS {
-            // A match, not `Option::map`: a closure the optimiser left out
-            // of line would be outside the CPU-specific pixel loop.
-            #[allow(clippy::manual_map)]
-            let known_first_hit = match &first_hits {
-                Some(hits) => Some(hits[lane]),
-                None => None,
-            };
+            let known_first_hit = if hits_found { Some(first_hits[lane]) } else { None };
             let color = trace_camera_sample(
                 world,
                 settings,
                 &keys[lane],
-                &camera_samples[lane],
+                packet.film[lane],
+                &packet.rays[lane],
                 known_first_hit,
                 spacing,
                 scratch,
@@ -696,7 +694,16 @@ fn trace_pixel_samples<O: TraceObserver>(
         let (key, offset) = samples.key_and_offset(number);
         let sample = camera_sample(settings, &key, offset);
         let color = trace_camera_sample(
-            world, settings, &key, &sample, None, spacing, scratch, stats, observer,
+            world,
+            settings,
+            &key,
+            sample.film,
+            &sample.ray,
+            None,
+            spacing,
+            scratch,
+            stats,
+            observer,
         );
         samples.take_color(number, color);
     }
