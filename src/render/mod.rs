@@ -578,8 +578,8 @@ fn camera_samples_side_by_side(
         packet.film[lane] = film_position(&keys[lane], offsets[lane]);
     }
     let directions = camera.directions_through(&packet.film);
-    for lane in 0..PACKET_RAYS {
-        packet.rays[lane] = Ray::new(camera.eye, directions[lane]);
+    for (ray, direction) in packet.rays.iter_mut().zip(directions) {
+        *ray = Ray::new(camera.eye, direction);
     }
 }
 
