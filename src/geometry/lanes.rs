@@ -205,19 +205,6 @@ pub mod avx {
     };
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
-    /// `*value`, as one 8-byte load that the optimiser may not merge with its
-    /// neighbours'. Numbers gathered into lanes (or read as pairs) right after
-    /// they were stored one by one should be read so: a wider load that spans
-    /// several recent stores cannot take its bytes from the store buffer and
-    /// waits until they reach the cache, while an 8-byte load takes them from
-    /// whichever single store wrote them, however wide (docs/performance.md,
-    /// sixteenth round).
-    #[inline(always)]
-    pub fn read_number_alone(value: &f64) -> f64 {
-        // SAFETY: a reference is valid and aligned for the read.
-        unsafe { std::ptr::read_volatile(value) }
-    }
-
     use super::{LANES, Lane};
 
     /// Four `f64` lanes in an AVX register. A value exists only where the
