@@ -16,7 +16,7 @@
 
 use glam::DVec2;
 
-pub use super::disc_pattern::{DISC_POINT_BATCH, DISC_POINTS_PER_CHUNK, DiscPointChunk, DiscPoints};
+use super::disc_pattern::{DISC_POINT_BATCH, DISC_POINTS_PER_CHUNK, DiscPoints};
 
 /// The end of the chunk of disc points an estimate makes from point
 /// `first` on (a multiple of [`DISC_POINT_BATCH`]): at most

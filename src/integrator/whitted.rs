@@ -23,10 +23,10 @@ use glam::DVec3;
 
 use super::RayCounts;
 use super::differentials::{self, OffsetHits};
-use super::disc_pattern::{DISC_POINT_BATCH, DiscPointChunk};
+use super::disc_pattern::{DISC_POINT_BATCH, DiscPointChunk, DiscPoints};
 use super::media::MediumStack;
 use super::visibility::{
-    ADAPTIVE_SHADOW_REPLICATES, DiscPoints, MIN_ADAPTIVE_SHADOW_RAYS, ShadowRays, VisibilityEstimate,
+    ADAPTIVE_SHADOW_REPLICATES, MIN_ADAPTIVE_SHADOW_RAYS, ShadowRays, VisibilityEstimate,
     disc_point_chunk_end, estimate_visibility, estimate_visibility_to_target, replicate_scramble,
 };
 use crate::accel::{ShadowBundle, SurfaceHit};
