@@ -9,8 +9,13 @@
 # bounce); the peers, like `glass__spp16`, sample the checker at the hit.
 # Its row shows what that filtering costs; POV-Ray renders the same twin.
 # Each is the fastest of 3 runs, rtx's and POV-Ray's taking turns. rtx
-# also renders each scene twice on one thread: the last column is its
-# one-thread time over its two-thread time (the fastest of each).
+# also renders each scene twice on one thread: its one-thread time over
+# its two-thread time (the fastest of each) is the scaling column. The
+# last column is what the machine gives two independent renders: two
+# one-thread rtx processes of the scene run at once, twice, and the
+# one-thread time over the slower of the pair, times 2 (the best of the
+# two tries). On a machine whose two cores each run as fast with the
+# other busy it is 2; a two-thread render cannot scale past it.
 #
 # Mitsuba 3, when Python can import it, renders the same scenes too
 # (benches/mitsuba_whitted.py, a Whitted integrator that counts its rays;
@@ -57,8 +62,8 @@ if [ -r /proc/cpuinfo ]; then
 fi
 
 fastest() { sort -g | head -n 1; }
-echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx | Mitsuba render s | Mitsuba Mrays/s | rtx / Mitsuba Mrays/s | rtx 1 thread s | rtx 1 thread / 2 threads |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx | Mitsuba render s | Mitsuba Mrays/s | rtx / Mitsuba Mrays/s | rtx 1 thread s | rtx 1 thread / 2 threads | two 1-thread processes at once: 2 x alone / slower |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 glass__spp16 glass__spp16_filtered hyperboloid__spp16; do
   aa=()
   case $name in *spp16*) aa=(+A0.0 +AM1 +R4 +J1.0) ;; esac
@@ -83,6 +88,18 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
     one_s+=("$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' <<< "$line")")
   done
   one_best=$(printf '%s\n' "${one_s[@]}" | fastest)
+  pair_slower=()
+  for _ in 1 2; do
+    ./target/release/rtx render "$out/$name.ron" -o "$out/$name.pair_a.png" --threads 1 > "$out/pair_a.txt" &
+    pair_pid=$!
+    pair_b=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.pair_b.png" --threads 1)
+    wait "$pair_pid"
+    pair_a=$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' "$out/pair_a.txt")
+    pair_b=$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' <<< "$pair_b")
+    pair_slower+=("$(printf '%s\n%s\n' "$pair_a" "$pair_b" | sort -g | tail -n 1)")
+  done
+  pair_best=$(printf '%s\n' "${pair_slower[@]}" | fastest)
+  machine_scaling=$(awk -v o="$one_best" -v p="$pair_best" 'BEGIN { printf "%.2f", 2 * o / p }')
   scaling=$(awk -v o="$one_best" -v t="$rtx_best" 'BEGIN { printf "%.2f", o / t }')
   rays=$(awk -v s="${rtx_s[2]}" -v m="$rtx_m" 'BEGIN { print s * m }')
   rtx_rate=$(awk -v r="$rays" -v s="$rtx_best" 'BEGIN { printf "%.2f", r / s }')
@@ -106,5 +123,5 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
       echo "Mitsuba failed on $name (its output is above; set DRJIT_LIBLLVM_PATH to an LLVM 19 library)" >&2
     fi
   fi
-  echo "| $name | $rtx_best | $rtx_rate | $pov_best | $pov_rate | $ratio | $mitsuba_s | $mitsuba_rate | $rate_ratio | $one_best | $scaling |"
+  echo "| $name | $rtx_best | $rtx_rate | $pov_best | $pov_rate | $ratio | $mitsuba_s | $mitsuba_rate | $rate_ratio | $one_best | $scaling | $machine_scaling |"
 done
