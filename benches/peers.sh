@@ -62,6 +62,8 @@ if [ -r /proc/cpuinfo ]; then
 fi
 
 fastest() { sort -g | head -n 1; }
+# The render seconds of rtx's summary line (standard input).
+render_seconds() { sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|'; }
 echo "| scene | rtx render s | rtx Mrays/s | POV-Ray trace s | POV-Ray Mrays/s (its Rays count: no shadow rays) | POV-Ray / rtx | Mitsuba render s | Mitsuba Mrays/s | rtx / Mitsuba Mrays/s | rtx 1 thread s | rtx 1 thread / 2 threads | two 1-thread processes at once: 2 x alone / slower |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 glass__spp16 glass__spp16_filtered hyperboloid__spp16; do
@@ -73,7 +75,7 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
   rtx_s=() rtx_m="" pov_s=()
   for _ in 1 2 3; do
     line=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx.png" --threads 2)
-    rtx_s+=("$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' <<< "$line")")
+    rtx_s+=("$(render_seconds <<< "$line")")
     rtx_m=$(sed -E 's|.* ([0-9.]+) Mrays/s.*|\1|' <<< "$line")
     if [ "$have_povray" = 1 ]; then
       log=$(povray "+I$out/$name.pov" "+O$out/$name.pov.png" +FN +W640 +H480 -D +WT2 File_Gamma=1.0 "${aa[@]}" 2>&1)
@@ -85,7 +87,7 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
   one_s=()
   for _ in 1 2; do
     line=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx1.png" --threads 1)
-    one_s+=("$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' <<< "$line")")
+    one_s+=("$(render_seconds <<< "$line")")
   done
   one_best=$(printf '%s\n' "${one_s[@]}" | fastest)
   pair_slower=()
@@ -94,8 +96,8 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
     pair_pid=$!
     pair_b=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.pair_b.png" --threads 1)
     wait "$pair_pid"
-    pair_a=$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' "$out/pair_a.txt")
-    pair_b=$(sed -E 's|.*; ([0-9.]+) s, [0-9.]+ Mrays/s.*|\1|' <<< "$pair_b")
+    pair_a=$(render_seconds < "$out/pair_a.txt")
+    pair_b=$(render_seconds <<< "$pair_b")
     pair_slower+=("$(printf '%s\n%s\n' "$pair_a" "$pair_b" | sort -g | tail -n 1)")
   done
   pair_best=$(printf '%s\n' "${pair_slower[@]}" | fastest)
