@@ -153,6 +153,8 @@ pub(super) fn render_to_target_noise(
     // First pass over the area and its border.
     let first: Vec<(RowStats, Vec<(PixelEstimate, f64)>)> = (0..border.height)
         .into_par_iter()
+        // One row per job, as in `render_every_pixel`.
+        .with_max_len(1)
         .map_init(TraceScratch::default, |scratch, row| {
             let mut stats = RowStats::default();
             if cancel.load(Ordering::Relaxed) {
@@ -254,6 +256,7 @@ pub(super) fn render_passes_within(
         let pass_rows: Vec<RowStats> = state
             .par_chunks_mut(width * replicates)
             .enumerate()
+            .with_max_len(1)
             .map_init(TraceScratch::default, |scratch, (row, row_sums)| {
                 let mut stats = RowStats::default();
                 if cancel.load(Ordering::Relaxed) {
