@@ -268,11 +268,19 @@ fn keep_precise_sphere_hits(
 /// so that an equal hit is seen and the tie decided by order).
 #[inline(always)]
 fn limited_to(ray: &Ray, nearest: Nearest) -> Ray {
-    let mut limited = *ray;
-    if let Some((t, _, _)) = nearest {
-        limited.t_max = t.next_up();
+    Ray {
+        t_max: limited_t_max(ray.t_max, nearest),
+        ..*ray
     }
-    limited
+}
+
+/// The far limit of [`limited_to`]'s ray, for a ray whose limit is `t_max`.
+#[inline(always)]
+fn limited_t_max(t_max: f64, nearest: Nearest) -> f64 {
+    match nearest {
+        Some((t, _, _)) => t.next_up(),
+        None => t_max,
+    }
 }
 
 impl LinearScan {
@@ -510,7 +518,13 @@ impl LinearScan {
         let a = dx * dx + dy * dy + dz * dz;
         let a_per_lane = a.to_array();
         *nearest = [None; PACKET_RAYS];
-        let mut limited = *rays;
+        // (Copied only where a sphere's test needs them: the copy is not
+        // free and a scene of planes and hyperboloids never reads it.)
+        let mut limited = if self.spheres.is_empty() {
+            [Ray::default(); PACKET_RAYS]
+        } else {
+            *rays
+        };
         for scanned in &self.spheres {
             let sphere = &scanned.sphere;
             let terms = sphere.origin_terms(origin);
@@ -545,7 +559,7 @@ impl LinearScan {
                 if let Some((t, _, index)) = nearest[lane] {
                     (best_t[lane], best_index[lane]) = (t, f64::from(index));
                 }
-                t_max[lane] = limited_to(&rays[lane], nearest[lane]).t_max;
+                t_max[lane] = limited_t_max(rays[lane].t_max, nearest[lane]);
             }
             // SAFETY: the function runs only where the CPU has AVX2 and FMA.
             let (mut best_t, mut best_index, mut t_max) = unsafe {
@@ -586,10 +600,12 @@ impl LinearScan {
             // Each lane limited by its nearest hit so far, as
             // `keep_nearest_of_others` limits it; the lanes the bound
             // leaves open go on to the exact test.
-            let limited: [Ray; PACKET_RAYS] =
-                std::array::from_fn(|lane| limited_to(&rays[lane], nearest[lane]));
             // SAFETY: the function runs only where the CPU has AVX2 and FMA.
-            let t_max = unsafe { F64x4Avx::load(std::array::from_fn(|lane| limited[lane].t_max)) };
+            let t_max = unsafe {
+                F64x4Avx::load(std::array::from_fn(|lane| {
+                    limited_t_max(rays[lane].t_max, nearest[lane])
+                }))
+            };
             let packet = RaysFromOneOrigin {
                 origin,
                 directions,
@@ -623,7 +639,7 @@ impl LinearScan {
             }
             for lane in 0..PACKET_RAYS {
                 if open & (1 << lane) != 0 {
-                    hits[lane] = primitive.nearest_hit(&limited[lane], shared);
+                    hits[lane] = primitive.nearest_hit(&limited_to(&rays[lane], nearest[lane]), shared);
                 }
             }
             for lane in 0..PACKET_RAYS {
