@@ -264,6 +264,66 @@ fn keep_precise_sphere_hits(
     }
 }
 
+/// The planes' part of [`LinearScan::intersect_from_one_origin_avx2`]:
+/// each lane's nearest hit so far (`best_t`, infinite for none, and its
+/// primitive `best_index`) and its limit `t_max` updated by every plane
+/// of `planes`, by `keep_nearer`'s and `limited_to`'s rules as selects.
+/// (A function of its own, so that its two uses, with and without a
+/// general list after it, each get their own registers.)
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn keep_nearer_plane_hits_side_by_side(
+    planes: &[ScannedPlane],
+    origin: DVec3,
+    directions: &VectorLanes<crate::geometry::lanes::avx::F64x4Avx>,
+    best_t: &mut crate::geometry::lanes::avx::F64x4Avx,
+    best_index: &mut crate::geometry::lanes::avx::F64x4Avx,
+    t_max: &mut crate::geometry::lanes::avx::F64x4Avx,
+) {
+    use crate::geometry::lanes::Lane;
+    use crate::geometry::lanes::avx::F64x4Avx;
+    let dx = directions.x;
+    let zero = dx.constant(0.0);
+    let (mut best_t_lanes, mut best_index_lanes, mut t_max_lanes) = (*best_t, *best_index, *t_max);
+    for plane in planes {
+        let denominator = directions.dot(plane.normal);
+        let t = dx.constant(plane_origin_term(origin, plane.point, plane.normal)) / denominator;
+        // `plane_hit_parameter_with`'s rule, a parameter within
+        // (0, t_max). (Its "no hit parallel to the plane" needs no
+        // lane test: there the quotient is infinite or NaN, which
+        // the range rejects.)
+        let accepted = F64x4Avx::both(t.greater_than(zero), t_max_lanes.greater_than(t));
+        let index = dx.constant(f64::from(plane.index));
+        let tied_and_first = F64x4Avx::both(t.equal(best_t_lanes), best_index_lanes.greater_than(index));
+        let nearer = F64x4Avx::both(accepted, best_t_lanes.greater_than(t).or(tied_and_first));
+        best_t_lanes = F64x4Avx::select(nearer, t, best_t_lanes);
+        best_index_lanes = F64x4Avx::select(nearer, index, best_index_lanes);
+        t_max_lanes = F64x4Avx::select(accepted, t.next_up_of_positive_finite(), t_max_lanes);
+    }
+    (*best_t, *best_index, *t_max) = (best_t_lanes, best_index_lanes, t_max_lanes);
+}
+
+/// Each lane's nearest hit of a camera packet (`best_t`, infinite for
+/// none; its primitive and, where the scan has a general list, its part,
+/// as numbers) written to `nearest`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn write_packet_nearest(
+    nearest: &mut [Nearest; PACKET_RAYS],
+    best_t: crate::geometry::lanes::avx::F64x4Avx,
+    best_index: crate::geometry::lanes::avx::F64x4Avx,
+    best_part: Option<crate::geometry::lanes::avx::F64x4Avx>,
+) {
+    let (best_t, best_index) = (best_t.to_array(), best_index.to_array());
+    let best_part = best_part.map_or([f64::from(SURFACE_PART); PACKET_RAYS], |part| part.to_array());
+    for lane in 0..PACKET_RAYS {
+        // Every hit is nearer than an (at most infinite) limit.
+        if best_t[lane] != f64::INFINITY {
+            nearest[lane] = Some((best_t[lane], best_part[lane] as u32, best_index[lane] as u32));
+        }
+    }
+}
+
 /// The ray limited to hits no farther than `nearest` (just above its `t`,
 /// so that an equal hit is seen and the tie decided by order).
 #[inline(always)]
@@ -548,64 +608,62 @@ impl LinearScan {
                 nearest,
             );
         }
-        if !self.planes.is_empty() {
-            // The planes in the lanes too: each lane's nearest hit (t and
-            // primitive as numbers, infinite for none) and limit, kept by
-            // `keep_nearer`'s and `limited_to`'s rules as selects.
-            let mut best_t = [f64::INFINITY; PACKET_RAYS];
-            let mut best_index = [f64::INFINITY; PACKET_RAYS];
-            let mut t_max = [0.0; PACKET_RAYS];
-            for lane in 0..PACKET_RAYS {
-                if let Some((t, _, index)) = nearest[lane] {
-                    (best_t[lane], best_index[lane]) = (t, f64::from(index));
+        if self.planes.is_empty() && self.others.is_empty() {
+            return;
+        }
+        // From here each lane's nearest hit (its t, primitive and part as
+        // numbers, t infinite for none) and its limit stay in the lanes,
+        // kept by `keep_nearer`'s and `limited_to`'s rules as selects, and
+        // are written to `nearest` once at the end.
+        let infinity = dx.constant(f64::INFINITY);
+        // SAFETY: the function runs only where the CPU has AVX2 and FMA.
+        let (mut best_t, mut best_index, mut t_max) = unsafe {
+            if self.spheres.is_empty() {
+                (
+                    infinity,
+                    infinity,
+                    F64x4Avx::load(std::array::from_fn(|lane| rays[lane].t_max)),
+                )
+            } else {
+                let mut best_t = [f64::INFINITY; PACKET_RAYS];
+                let mut best_index = [f64::INFINITY; PACKET_RAYS];
+                let mut t_max = [0.0; PACKET_RAYS];
+                for lane in 0..PACKET_RAYS {
+                    if let Some((t, _, index)) = nearest[lane] {
+                        (best_t[lane], best_index[lane]) = (t, f64::from(index));
+                    }
+                    t_max[lane] = limited_t_max(rays[lane].t_max, nearest[lane]);
                 }
-                t_max[lane] = limited_t_max(rays[lane].t_max, nearest[lane]);
-            }
-            // SAFETY: the function runs only where the CPU has AVX2 and FMA.
-            let (mut best_t, mut best_index, mut t_max) = unsafe {
                 (
                     F64x4Avx::load(best_t),
                     F64x4Avx::load(best_index),
                     F64x4Avx::load(t_max),
                 )
-            };
-            for plane in &self.planes {
-                let denominator = directions.dot(plane.normal);
-                let t = dx.constant(plane_origin_term(origin, plane.point, plane.normal)) / denominator;
-                // `plane_hit_parameter_with`'s rule, a parameter within
-                // (0, t_max). (Its "no hit parallel to the plane" needs no
-                // lane test: there the quotient is infinite or NaN, which
-                // the range rejects.)
-                let accepted = F64x4Avx::both(t.greater_than(zero), t_max.greater_than(t));
-                let index = dx.constant(f64::from(plane.index));
-                let tied_and_first = F64x4Avx::both(t.equal(best_t), best_index.greater_than(index));
-                let nearer = F64x4Avx::both(accepted, best_t.greater_than(t).or(tied_and_first));
-                best_t = F64x4Avx::select(nearer, t, best_t);
-                best_index = F64x4Avx::select(nearer, index, best_index);
-                t_max = F64x4Avx::select(accepted, t.next_up_of_positive_finite(), t_max);
             }
-            let (best_t, best_index) = (best_t.to_array(), best_index.to_array());
-            for lane in 0..PACKET_RAYS {
-                // Every hit is nearer than an (at most infinite) limit.
-                if best_t[lane] != f64::INFINITY {
-                    nearest[lane] = Some((best_t[lane], SURFACE_PART, best_index[lane] as u32));
-                }
-            }
+        };
+        keep_nearer_plane_hits_side_by_side(
+            &self.planes,
+            origin,
+            &directions,
+            &mut best_t,
+            &mut best_index,
+            &mut t_max,
+        );
+        if self.others.is_empty() {
+            // Every part is the surface.
+            write_packet_nearest(nearest, best_t, best_index, None);
+            return;
         }
+        // Spheres and planes have one part.
+        let mut best_part = dx.constant(f64::from(SURFACE_PART));
         // The general list: capped hyperboloids in the lanes, anything
         // else one ray at a time (rendering asks for packets only where
         // every entry is a capped hyperboloid: `intersects_side_by_side`).
         for other in &self.others {
             let primitive = &primitives[other.index as usize];
-            // Each lane limited by its nearest hit so far, as
+            // Each lane limited by its nearest hit so far (`t_max`), as
             // `keep_nearest_of_others` limits it; the lanes the bound
             // leaves open go on to the exact test.
-            // SAFETY: the function runs only where the CPU has AVX2 and FMA.
-            let t_max = unsafe {
-                F64x4Avx::load(std::array::from_fn(|lane| {
-                    limited_t_max(rays[lane].t_max, nearest[lane])
-                }))
-            };
             let packet = RaysFromOneOrigin {
                 origin,
                 directions,
@@ -618,7 +676,7 @@ impl LinearScan {
             if open == 0 {
                 continue;
             }
-            let mut hits: [Option<(f64, u32)>; PACKET_RAYS] = [None; PACKET_RAYS];
+            let index = dx.constant(f64::from(other.index));
             if let PrimitiveShape::CappedHyperboloid(capped) = &primitive.shape {
                 let in_object_space = match primitive.transform(shared) {
                     Some(transform) => RaysFromOneOrigin {
@@ -629,25 +687,54 @@ impl LinearScan {
                     None => packet,
                 };
                 let (t, part, rerun) = capped.nearest_hits_side_by_side(&in_object_space);
-                let (t, part, rerun) = (t.to_array(), part.to_array(), rerun.bits());
+                // A hit is within the limit, so no farther than the
+                // nearest so far: it is kept where it is nearer, or as
+                // near and first in the world's order.
+                let solved_hit = F64x4Avx::both(F64x4Avx::not(rerun), infinity.greater_than(t));
+                let tied_and_first = F64x4Avx::both(t.equal(best_t), best_index.greater_than(index));
+                let nearer = F64x4Avx::both(solved_hit, best_t.greater_than(t).or(tied_and_first));
+                best_t = F64x4Avx::select(nearer, t, best_t);
+                best_index = F64x4Avx::select(nearer, index, best_index);
+                best_part = F64x4Avx::select(nearer, part, best_part);
+                open &= rerun.bits();
+            }
+            if open != 0 {
+                let (mut t_lanes, mut index_lanes, mut part_lanes) =
+                    (best_t.to_array(), best_index.to_array(), best_part.to_array());
+                let t_max_lanes = t_max.to_array();
                 for lane in 0..PACKET_RAYS {
-                    if rerun & (1 << lane) == 0 && t[lane] != f64::INFINITY {
-                        hits[lane] = Some((t[lane], part[lane] as u32));
+                    if open & (1 << lane) == 0 {
+                        continue;
+                    }
+                    let limited = Ray {
+                        t_max: t_max_lanes[lane],
+                        ..rays[lane]
+                    };
+                    if let Some((t, part)) = primitive.nearest_hit(&limited, shared) {
+                        let lane_index = f64::from(other.index);
+                        if t < t_lanes[lane] || (t == t_lanes[lane] && lane_index < index_lanes[lane]) {
+                            (t_lanes[lane], index_lanes[lane], part_lanes[lane]) =
+                                (t, lane_index, f64::from(part));
+                        }
                     }
                 }
-                open &= rerun;
-            }
-            for lane in 0..PACKET_RAYS {
-                if open & (1 << lane) != 0 {
-                    hits[lane] = primitive.nearest_hit(&limited_to(&rays[lane], nearest[lane]), shared);
+                // SAFETY: the function runs only where the CPU has AVX2 and FMA.
+                unsafe {
+                    (best_t, best_index, best_part) = (
+                        F64x4Avx::load(t_lanes),
+                        F64x4Avx::load(index_lanes),
+                        F64x4Avx::load(part_lanes),
+                    );
                 }
             }
-            for lane in 0..PACKET_RAYS {
-                if let Some((t, part)) = hits[lane] {
-                    keep_nearer(&mut nearest[lane], t, part, other.index);
-                }
-            }
+            // The limit `limited_to` gives: just above the nearest hit.
+            t_max = F64x4Avx::select(
+                infinity.greater_than(best_t),
+                best_t.next_up_of_positive_finite(),
+                t_max,
+            );
         }
+        write_packet_nearest(nearest, best_t, best_index, Some(best_part));
     }
 
     /// Prepares `bundle` for shadow rays from `origin` to targets within
