@@ -711,10 +711,15 @@ impl LinearScan {
                         ..rays[lane]
                     };
                     if let Some((t, part)) = primitive.nearest_hit(&limited, shared) {
-                        let lane_index = f64::from(other.index);
-                        if t < t_lanes[lane] || (t == t_lanes[lane] && lane_index < index_lanes[lane]) {
+                        let mut lane_nearest = if t_lanes[lane] == f64::INFINITY {
+                            None
+                        } else {
+                            Some((t_lanes[lane], part_lanes[lane] as u32, index_lanes[lane] as u32))
+                        };
+                        keep_nearer(&mut lane_nearest, t, part, other.index);
+                        if let Some((t, part, index)) = lane_nearest {
                             (t_lanes[lane], index_lanes[lane], part_lanes[lane]) =
-                                (t, lane_index, f64::from(part));
+                                (t, f64::from(index), f64::from(part));
                         }
                     }
                 }
