@@ -335,11 +335,12 @@ pub(crate) fn render_every_pixel(
     let rows: Vec<(RowStats, Vec<(u32, f32)>)> = pixels
         .par_chunks_mut(width)
         .enumerate()
-        // One row per job. Rayon otherwise runs a quarter of the rows as
-        // one job that cannot be split once it starts (its splits run
-        // out two levels down), so a thread can be left with a long run
-        // of costly rows while the other waits. Each row's pixels are
-        // the same whichever thread takes it.
+        // One row per job. Rayon otherwise stops halving the rows once
+        // its split count (the number of threads) runs out, and runs each
+        // part left (a quarter of the rows with two threads) as one job
+        // that cannot be split once it starts, so a thread can be left
+        // with a long run of costly rows while the others wait. Each
+        // row's pixels are the same whichever thread takes it.
         .with_max_len(1)
         .map_init(TraceScratch::default, |scratch, (row, row_pixels)| {
             let y = area.y + row as u32;
