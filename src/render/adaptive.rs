@@ -188,28 +188,31 @@ pub(super) fn render_to_target_noise(
         keep_maps,
         on_row_done,
         cancel,
-        &|position, scratch, stats| {
-            let (first_pass, first_error_of_pixel) =
-                first[(position.1 - border.y) as usize].1[(position.0 - border.x) as usize];
-            let own_above = first_error_of_pixel > noise;
-            let neighbour_above = neighbourhood(settings, position)
-                .filter(|&n| n != position)
-                .any(|n| first_error(n) > noise);
-            if own_above || neighbour_above {
-                pixel_to_target_noise(
-                    world,
-                    settings,
-                    position,
-                    noise,
-                    min_samples_per_pixel,
-                    neighbour_above,
-                    scratch,
-                    stats,
-                    &mut NoObserver,
-                )
-                .0
-            } else {
-                first_pass
+        &|(x, y), estimates, scratch, stats| {
+            for (column, estimate) in (x..).zip(estimates.iter_mut()) {
+                let position = (column, y);
+                let (first_pass, first_error_of_pixel) =
+                    first[(position.1 - border.y) as usize].1[(position.0 - border.x) as usize];
+                let own_above = first_error_of_pixel > noise;
+                let neighbour_above = neighbourhood(settings, position)
+                    .filter(|&n| n != position)
+                    .any(|n| first_error(n) > noise);
+                *estimate = if own_above || neighbour_above {
+                    pixel_to_target_noise(
+                        world,
+                        settings,
+                        position,
+                        noise,
+                        min_samples_per_pixel,
+                        neighbour_above,
+                        scratch,
+                        stats,
+                        &mut NoObserver,
+                    )
+                    .0
+                } else {
+                    first_pass
+                };
             }
         },
     )?;

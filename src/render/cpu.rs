@@ -23,24 +23,25 @@
 //! baseline build on any CPU (to compare the two; docs/performance.md);
 //! the decision is [`crate::cpu_features::has_avx2_and_fma`].
 
-use super::{PixelEstimate, RowStats, unfolded_pixel_estimate};
+use super::{PixelEstimate, RowStats, unfolded_row_estimates};
 use crate::integrator::{NoObserver, TraceScratch};
 use crate::render::RenderSettings;
 use crate::world::World;
 
-/// [`unfolded_pixel_estimate`] compiled for AVX2 and FMA. Callers must
-/// have checked that the CPU has both
+/// [`unfolded_row_estimates`] compiled for AVX2 and FMA: the estimates of
+/// the pixels `first`, one to its right and on, one per entry of
+/// `estimates`. Callers must have checked that the CPU has both
 /// ([`crate::cpu_features::has_avx2_and_fma`]).
 #[target_feature(enable = "avx2,fma")]
-pub fn pixel_estimate_avx2_fma(
+pub fn row_estimates_avx2_fma(
     world: &World,
     settings: &RenderSettings,
-    x: u32,
-    y: u32,
+    first: (u32, u32),
+    estimates: &mut [PixelEstimate],
     scratch: &mut TraceScratch,
     stats: &mut RowStats,
-) -> PixelEstimate {
-    unfolded_pixel_estimate(world, settings, x, y, scratch, stats, &mut NoObserver)
+) {
+    unfolded_row_estimates(world, settings, first, estimates, scratch, stats, &mut NoObserver)
 }
 
 #[cfg(test)]
@@ -79,9 +80,15 @@ mod tests {
             let (world, settings) = (&loaded.world, &loaded.settings);
             let mut scratch = TraceScratch::default();
             let (mut baseline_stats, mut avx2_stats) = (RowStats::default(), RowStats::default());
+            let width = settings.camera.width as usize;
+            let mut avx2 = vec![PixelEstimate::default(); width];
             for y in 0..settings.camera.height {
-                for x in 0..settings.camera.width {
-                    let baseline = unfolded_pixel_estimate(
+                // SAFETY: the features were detected above.
+                unsafe {
+                    row_estimates_avx2_fma(world, settings, (0, y), &mut avx2, &mut scratch, &mut avx2_stats)
+                };
+                for (x, avx2) in (0..).zip(&avx2) {
+                    let baseline = super::super::unfolded_pixel_estimate(
                         world,
                         settings,
                         x,
@@ -90,11 +97,7 @@ mod tests {
                         &mut baseline_stats,
                         &mut NoObserver,
                     );
-                    // SAFETY: the features were detected above.
-                    let avx2 = unsafe {
-                        pixel_estimate_avx2_fma(world, settings, x, y, &mut scratch, &mut avx2_stats)
-                    };
-                    assert_eq!(baseline, avx2, "{name} pixel ({x}, {y})");
+                    assert_eq!(baseline, *avx2, "{name} pixel ({x}, {y})");
                     compared += 1;
                 }
             }

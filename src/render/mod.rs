@@ -222,7 +222,9 @@ pub fn render_image(
                 options.pixel_maps,
                 on_row_done,
                 cancel,
-                &|(x, y), scratch, stats| fixed_pixel_estimate(world, settings, x, y, scratch, stats),
+                &|first, estimates, scratch, stats| {
+                    fixed_row_estimates(world, settings, first, estimates, scratch, stats)
+                },
             )
         }),
     };
@@ -317,18 +319,23 @@ pub(crate) struct PassResult {
     pub samples_per_pixel: Option<u32>,
 }
 
-/// How one pixel is computed, with its rays counted in the row's stats.
-pub(crate) type PixelFunction<'a> =
-    dyn Fn((u32, u32), &mut TraceScratch, &mut RowStats) -> PixelEstimate + Sync + 'a;
+/// How a run of pixels in one row is computed: given the first pixel
+/// `(x, y)`, the estimates of `(x, y)`, `(x + 1, y)` and on, one per
+/// entry of the slice, with their rays counted in the row's stats. (A
+/// row at a time rather than a pixel: the pixel loop compiled for the CPU
+/// then loads what it reads of the world and settings once per row, not
+/// once per pixel, see [`fixed_row_estimates`].)
+pub(crate) type RowFunction<'a> =
+    dyn Fn((u32, u32), &mut [PixelEstimate], &mut TraceScratch, &mut RowStats) + Sync + 'a;
 
-/// Every pixel of `area` computed by `estimate_one` on its own, in
+/// Every pixel of `area` computed by `estimate_row` a row at a time, in
 /// parallel rows; each estimate is folded into its row's stats here.
 pub(crate) fn render_every_pixel(
     area: PixelRect,
     keep_maps: bool,
     on_row_done: &(dyn Fn() + Sync),
     cancel: &AtomicBool,
-    estimate_one: &PixelFunction,
+    estimate_row: &RowFunction,
 ) -> Option<PassResult> {
     let width = area.width as usize;
     let mut pixels = vec![Color::ZERO; width * area.height as usize];
@@ -342,28 +349,32 @@ pub(crate) fn render_every_pixel(
         // with a long run of costly rows while the others wait. Each
         // row's pixels are the same whichever thread takes it.
         .with_max_len(1)
-        .map_init(TraceScratch::default, |scratch, (row, row_pixels)| {
-            let y = area.y + row as u32;
-            let mut stats = RowStats::default();
-            let mut row_maps = Vec::new();
-            if cancel.load(Ordering::Relaxed) {
-                return (stats, row_maps);
-            }
-            if keep_maps {
-                row_maps.reserve_exact(width);
-            }
-            for (column, pixel) in row_pixels.iter_mut().enumerate() {
-                let estimate = estimate_one((area.x + column as u32, y), scratch, &mut stats);
-                stats.squared_standard_error += estimate.variance.element_sum();
-                stats.samples += u64::from(estimate.samples);
-                *pixel = estimate.color;
-                if keep_maps {
-                    row_maps.push((estimate.samples, estimate.standard_error() as f32));
+        .map_init(
+            || (TraceScratch::default(), Vec::new()),
+            |(scratch, estimates), (row, row_pixels)| {
+                let y = area.y + row as u32;
+                let mut stats = RowStats::default();
+                let mut row_maps = Vec::new();
+                if cancel.load(Ordering::Relaxed) {
+                    return (stats, row_maps);
                 }
-            }
-            on_row_done();
-            (stats, row_maps)
-        })
+                if keep_maps {
+                    row_maps.reserve_exact(width);
+                }
+                estimates.resize(width, PixelEstimate::default());
+                estimate_row((area.x, y), estimates, scratch, &mut stats);
+                for (pixel, estimate) in row_pixels.iter_mut().zip(estimates.iter()) {
+                    stats.squared_standard_error += estimate.variance.element_sum();
+                    stats.samples += u64::from(estimate.samples);
+                    *pixel = estimate.color;
+                    if keep_maps {
+                        row_maps.push((estimate.samples, estimate.standard_error() as f32));
+                    }
+                }
+                on_row_done();
+                (stats, row_maps)
+            },
+        )
         .collect();
     if cancel.load(Ordering::Relaxed) {
         return None;
@@ -398,7 +409,7 @@ pub struct RowStats {
 
 /// One finished pixel: its colour, the estimated variance of that colour
 /// (per channel) and the samples it took.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelEstimate {
     pub color: Color,
     pub variance: Color,
@@ -502,23 +513,45 @@ fn unfolded_pixel_estimate<O: TraceObserver>(
     }
 }
 
-/// [`unfolded_pixel_estimate`] for a render without an observer, by the
-/// build of the pixel loop for this CPU ([`cpu`]).
+/// [`unfolded_row_estimates`] for a render without an observer, by the
+/// build of the pixel loop for this CPU ([`cpu`]). The loop over the
+/// row's pixels is inside that build: the optimiser loads what the pixel
+/// loop reads of the world and settings (a few dozen numbers, lengths and
+/// pointers, kept in stack slots) before the loop, once per row. With a
+/// call per pixel it did so for every pixel, about a twentieth of the
+/// render of a simple scene (docs/performance.md, nineteenth round).
 #[inline(always)]
-fn fixed_pixel_estimate(
+fn fixed_row_estimates(
     world: &World,
     settings: &RenderSettings,
-    x: u32,
-    y: u32,
+    first: (u32, u32),
+    estimates: &mut [PixelEstimate],
     scratch: &mut TraceScratch,
     stats: &mut RowStats,
-) -> PixelEstimate {
+) {
     #[cfg(target_arch = "x86_64")]
     if crate::cpu_features::has_avx2_and_fma() {
         // SAFETY: the CPU has the features the function is compiled for.
-        return unsafe { cpu::pixel_estimate_avx2_fma(world, settings, x, y, scratch, stats) };
+        return unsafe { cpu::row_estimates_avx2_fma(world, settings, first, estimates, scratch, stats) };
     }
-    unfolded_pixel_estimate(world, settings, x, y, scratch, stats, &mut NoObserver)
+    unfolded_row_estimates(world, settings, first, estimates, scratch, stats, &mut NoObserver)
+}
+
+/// [`unfolded_pixel_estimate`] of the pixels `first`, one to its right and
+/// on, one per entry of `estimates`, in that order.
+#[inline(always)]
+fn unfolded_row_estimates<O: TraceObserver>(
+    world: &World,
+    settings: &RenderSettings,
+    (x, y): (u32, u32),
+    estimates: &mut [PixelEstimate],
+    scratch: &mut TraceScratch,
+    stats: &mut RowStats,
+    observer: &mut O,
+) {
+    for (column, estimate) in (x..).zip(estimates.iter_mut()) {
+        *estimate = unfolded_pixel_estimate(world, settings, column, y, scratch, stats, observer);
+    }
 }
 
 /// Each of n samples covers about 1/sqrt(n) of the pixel's width (pbrt's
