@@ -518,8 +518,9 @@ fn unfolded_pixel_estimate<O: TraceObserver>(
 /// row's pixels is inside that build: the optimiser loads what the pixel
 /// loop reads of the world and settings (a few dozen numbers, lengths and
 /// pointers, kept in stack slots) before the loop, once per row. With a
-/// call per pixel it did so for every pixel, about a twentieth of the
-/// render of a simple scene (docs/performance.md, nineteenth round).
+/// call per pixel it did so for every pixel: about 330 of the 960
+/// instructions a pixel cost beyond its samples (docs/performance.md,
+/// nineteenth round).
 #[inline(always)]
 fn fixed_row_estimates(
     world: &World,
