@@ -3,14 +3,14 @@
 //!
 //! The default build must run on any x86-64 machine (the nodes a tile job
 //! lands on included), so nothing in the committed configuration asks for
-//! CPU features. Instead the whole per-pixel computation (camera rays,
-//! the tracer's work list, shading, soft-shadow estimates, the
+//! CPU features. Instead the whole computation of a row's pixels (camera
+//! rays, the tracer's work list, shading, soft-shadow estimates, the
 //! accelerators and shape tests) is inlined into one function compiled
 //! with `#[target_feature(enable = "avx2,fma")]`, and renders call it when
 //! the CPU has both features. Only code inlined into that function is
 //! compiled for them, which is why the tracer's hot functions are
 //! `#[inline(always)]` along the whole chain from
-//! [`super::unfolded_pixel_estimate`] down to the shape tests.
+//! [`super::unfolded_row_estimates`] down to the shape tests.
 //!
 //! The images are the same bits either way: Rust never contracts a
 //! multiply and an add into a fused one on its own, so the features change
