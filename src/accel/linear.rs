@@ -294,13 +294,31 @@ fn keep_nearer_plane_hits_side_by_side(
         // the range rejects.)
         let accepted = F64x4Avx::both(t.greater_than(zero), t_max_lanes.greater_than(t));
         let index = dx.constant(f64::from(plane.index));
-        let tied_and_first = F64x4Avx::both(t.equal(best_t_lanes), best_index_lanes.greater_than(index));
-        let nearer = F64x4Avx::both(accepted, best_t_lanes.greater_than(t).or(tied_and_first));
+        let nearer = nearer_side_by_side(accepted, t, index, best_t_lanes, best_index_lanes);
         best_t_lanes = F64x4Avx::select(nearer, t, best_t_lanes);
         best_index_lanes = F64x4Avx::select(nearer, index, best_index_lanes);
         t_max_lanes = F64x4Avx::select(accepted, t.next_up_of_positive_finite(), t_max_lanes);
     }
     (*best_t, *best_index, *t_max) = (best_t_lanes, best_index_lanes, t_max_lanes);
+}
+
+/// Per lane, whether a hit at `t` on primitive `index` (where `hit`)
+/// replaces the nearest so far (`best_t` on `best_index`):
+/// [`keep_nearer`]'s rule side by side, nearer, or as near and first in
+/// the world's order.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn nearer_side_by_side(
+    hit: crate::geometry::lanes::avx::MaskAvx,
+    t: crate::geometry::lanes::avx::F64x4Avx,
+    index: crate::geometry::lanes::avx::F64x4Avx,
+    best_t: crate::geometry::lanes::avx::F64x4Avx,
+    best_index: crate::geometry::lanes::avx::F64x4Avx,
+) -> crate::geometry::lanes::avx::MaskAvx {
+    use crate::geometry::lanes::Lane;
+    use crate::geometry::lanes::avx::F64x4Avx;
+    let tied_and_first = F64x4Avx::both(t.equal(best_t), best_index.greater_than(index));
+    F64x4Avx::both(hit, best_t.greater_than(t).or(tied_and_first))
 }
 
 /// Each lane's nearest hit of a camera packet (`best_t`, infinite for
@@ -578,35 +596,34 @@ impl LinearScan {
         let a = dx * dx + dy * dy + dz * dz;
         let a_per_lane = a.to_array();
         *nearest = [None; PACKET_RAYS];
-        // (Copied only where a sphere's test needs them: the copy is not
-        // free and a scene of planes and hyperboloids never reads it.)
-        let mut limited = if self.spheres.is_empty() {
-            [Ray::default(); PACKET_RAYS]
-        } else {
-            *rays
-        };
-        for scanned in &self.spheres {
-            let sphere = &scanned.sphere;
-            let terms = sphere.origin_terms(origin);
-            let h = directions.dot(terms.f);
-            // The scalar test's two early "miss" answers: from outside
-            // and moving away, and the wide-miss check.
-            let mut missed = sphere.line_passes_wide(terms.f_squared, a, h).bits();
-            if terms.c > 0.0 {
-                missed |= h.greater_than(zero).bits();
+        if !self.spheres.is_empty() {
+            // The rays limited by each lane's nearest sphere so far, for
+            // the precise test (a copy that a scan without spheres, which
+            // never reads it, does not make).
+            let mut limited = *rays;
+            for scanned in &self.spheres {
+                let sphere = &scanned.sphere;
+                let terms = sphere.origin_terms(origin);
+                let h = directions.dot(terms.f);
+                // The scalar test's two early "miss" answers: from outside
+                // and moving away, and the wide-miss check.
+                let mut missed = sphere.line_passes_wide(terms.f_squared, a, h).bits();
+                if terms.c > 0.0 {
+                    missed |= h.greater_than(zero).bits();
+                }
+                if missed == EVERY_LANE {
+                    continue;
+                }
+                keep_precise_sphere_hits(
+                    scanned,
+                    terms,
+                    &a_per_lane,
+                    &h.to_array(),
+                    missed,
+                    &mut limited,
+                    nearest,
+                );
             }
-            if missed == EVERY_LANE {
-                continue;
-            }
-            keep_precise_sphere_hits(
-                scanned,
-                terms,
-                &a_per_lane,
-                &h.to_array(),
-                missed,
-                &mut limited,
-                nearest,
-            );
         }
         if self.planes.is_empty() && self.others.is_empty() {
             return;
@@ -691,8 +708,7 @@ impl LinearScan {
                 // nearest so far: it is kept where it is nearer, or as
                 // near and first in the world's order.
                 let solved_hit = F64x4Avx::both(F64x4Avx::not(rerun), infinity.greater_than(t));
-                let tied_and_first = F64x4Avx::both(t.equal(best_t), best_index.greater_than(index));
-                let nearer = F64x4Avx::both(solved_hit, best_t.greater_than(t).or(tied_and_first));
+                let nearer = nearer_side_by_side(solved_hit, t, index, best_t, best_index);
                 best_t = F64x4Avx::select(nearer, t, best_t);
                 best_index = F64x4Avx::select(nearer, index, best_index);
                 best_part = F64x4Avx::select(nearer, part, best_part);
