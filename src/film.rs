@@ -2,7 +2,7 @@
 //! for display. Output formats ([`crate::output`]) and image metrics
 //! ([`crate::analysis`]) read it; the tracer never does.
 
-use crate::color::{Color, encode_srgb8};
+use crate::color::{Color, srgb8_table};
 
 /// Linear RGB pixels, row-major from the top-left.
 #[derive(Clone, Debug, PartialEq)]
@@ -17,11 +17,18 @@ impl Framebuffer {
         self.pixels[(y as usize) * (self.width as usize) + x as usize]
     }
 
-    /// Interleaved 8-bit sRGB, three bytes per pixel.
+    /// Interleaved 8-bit sRGB, three bytes per pixel
+    /// ([`crate::color::encode_srgb8`] of each channel).
     pub fn to_srgb8(&self) -> Vec<u8> {
-        self.pixels
-            .iter()
-            .flat_map(|c| [encode_srgb8(c.x), encode_srgb8(c.y), encode_srgb8(c.z)])
-            .collect()
+        let table = srgb8_table();
+        let mut bytes = Vec::with_capacity(3 * self.pixels.len());
+        for color in &self.pixels {
+            bytes.extend_from_slice(&[
+                table.encode(color.x),
+                table.encode(color.y),
+                table.encode(color.z),
+            ]);
+        }
+        bytes
     }
 }
