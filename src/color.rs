@@ -2,7 +2,9 @@
 //!
 //! All shading happens in linear RGB with `f64` channels; values above 1 are
 //! allowed until the very end, where [`encode_srgb8`] clamps and applies the
-//! sRGB transfer curve (IEC 61966-2-1) with round-to-nearest.
+//! sRGB transfer curve (IEC 61966-2-1) with round-to-nearest. It reads the
+//! 8-bit code from a table built from the formula, which gives the
+//! formula's code without a power per channel.
 
 use glam::DVec3;
 
