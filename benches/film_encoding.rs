@@ -2,7 +2,8 @@
 //! (`Framebuffer::to_srgb8`, what PNG and BMP output use) and by the
 //! formula it reproduces (`encode_srgb8_by_formula`, a power per channel).
 //! Reports the median of 15 runs of each, nanoseconds per channel and
-//! their ratio; checks that the two give the same bytes.
+//! their ratio, and the first encode (which makes the table); checks that
+//! the two give the same bytes.
 //!
 //! Run with `cargo bench --bench film_encoding`.
 
@@ -48,7 +49,9 @@ fn main() {
             .collect::<Vec<u8>>()
     };
     // The first call makes the table; the runs after it reuse it.
-    let _ = film.to_srgb8();
+    let started = Instant::now();
+    black_box(film.to_srgb8());
+    let first_s = started.elapsed().as_secs_f64();
     let (table_s, table_bytes) = median_seconds(15, || film.to_srgb8());
     let (formula_s, formula_bytes) = median_seconds(15, by_formula);
     assert_eq!(
@@ -63,4 +66,5 @@ fn main() {
         formula_s * 1e9 / channels,
         formula_s / table_s
     );
+    println!("the first encode, which makes the table: {:.2} ms", first_s * 1e3);
 }

@@ -61,7 +61,7 @@ pub fn encode_srgb8(linear: f64) -> u8 {
     srgb8_table().encode(linear)
 }
 
-/// The table behind [`encode_srgb8`], made on first use (about 16,000
+/// The table behind [`encode_srgb8`], made on first use (a few thousand
 /// evaluations of the formula), for loops that encode many channels.
 pub(crate) fn srgb8_table() -> &'static Srgb8Table {
     static TABLE: std::sync::OnceLock<Srgb8Table> = std::sync::OnceLock::new();
@@ -85,8 +85,8 @@ const SRGB8_SLICES: usize = 4096;
 
 /// [`encode_srgb8_by_formula`] as steps. The code is a non-decreasing
 /// function of the linear value with 255 steps: code `c` starts at the
-/// least value the formula encodes as `c` or more, found by bisecting the
-/// bit patterns of [0, 1] (an ordered set for non-negative numbers). For
+/// least value the formula encodes as `c` or more, found by bisecting
+/// bit patterns (an ordered set for non-negative numbers). For
 /// each slice the table keeps the code at its low end and where in the
 /// slice the code steps up by one (infinity where it does not), so a
 /// channel takes a multiply, two loads and a comparison. The lookup gives
@@ -137,12 +137,27 @@ impl Srgb8Table {
 /// The least value in [0, 1] that [`encode_srgb8_by_formula`] encodes as
 /// `code` or more (`code` at least 1): bisection over the bit patterns,
 /// keeping the formula's code below `code` at `below` and at least `code`
-/// at `at_least`.
+/// at `at_least`. The search starts from the inverse curve at the code's
+/// lower rounding edge, a few bit patterns from the answer, and widens
+/// until the formula's codes bracket `code` (0.0 and 1.0 always do), so
+/// it takes a handful of evaluations instead of 62.
 fn least_value_encoded_as_at_least(code: u8) -> f64 {
-    let (mut below, mut at_least) = (0.0f64.to_bits(), 1.0f64.to_bits());
+    let one = 1.0f64.to_bits();
+    let encodes_as_at_least = |bits: u64| encode_srgb8_by_formula(f64::from_bits(bits)) >= code;
+    let guess = srgb_to_linear((f64::from(code) - 0.5) / 255.0)
+        .clamp(0.0, 1.0)
+        .to_bits();
+    let mut reach = 16u64;
+    let (mut below, mut at_least) = loop {
+        let (below, at_least) = (guess.saturating_sub(reach), guess.saturating_add(reach).min(one));
+        if !encodes_as_at_least(below) && encodes_as_at_least(at_least) {
+            break (below, at_least);
+        }
+        reach = reach.saturating_mul(16);
+    };
     while at_least - below > 1 {
         let middle = below + (at_least - below) / 2;
-        if encode_srgb8_by_formula(f64::from_bits(middle)) >= code {
+        if encodes_as_at_least(middle) {
             at_least = middle;
         } else {
             below = middle;
