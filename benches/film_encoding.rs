@@ -27,8 +27,9 @@ fn median_seconds(runs: usize, mut work: impl FnMut() -> Vec<u8>) -> (f64, Vec<u
 
 fn main() {
     let (width, height) = (640u32, 480u32);
-    // Values over [0, 1.2] in every channel, a few out of range, so that
-    // every code and the clamp are met.
+    // Red runs over [0, 1.2], its top sixth out of range for the clamp;
+    // green repeats [0, 1) seven times; blue stays in the curve's foot.
+    // Every code is met.
     let pixels = (0..width * height)
         .map(|index| {
             let t = f64::from(index) / f64::from(width * height);

@@ -83,8 +83,8 @@ pub fn encode_srgb8_by_formula(linear: f64) -> u8 {
 /// one step from a code to the next.
 const SRGB8_SLICES: usize = 4096;
 
-/// [`encode_srgb8_by_formula`] as steps. The code is a non-decreasing
-/// function of the linear value with 255 steps: code `c` starts at the
+/// [`encode_srgb8_by_formula`] as steps. The formula's code rises with
+/// the linear value in 255 steps of one: code `c` starts at the
 /// least value the formula encodes as `c` or more, found by bisecting
 /// bit patterns (an ordered set for non-negative numbers). For
 /// each slice the table keeps the code at its low end and where in the
