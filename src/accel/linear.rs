@@ -1152,6 +1152,176 @@ impl LinearScan {
     }
 }
 
+/// Four shadow rays with origins of their own, as numbers, lane `i` at
+/// index `i` (what [`LinearScan::occluded_rays_side_by_side_avx2`] tests).
+#[derive(Clone, Copy, Debug)]
+pub struct ShadowRayLanes {
+    pub origin: [[f64; LANES]; 3],
+    pub direction: [[f64; LANES]; 3],
+    pub t_max: [f64; LANES],
+    /// Per lane, the primitive the ray leaves (see
+    /// [`LinearScan::occluded_leaving`]).
+    pub leaving: [u32; LANES],
+}
+
+impl ShadowRayLanes {
+    /// The ray of lane `lane`.
+    #[inline(always)]
+    pub fn ray(&self, lane: usize) -> Ray {
+        Ray {
+            origin: DVec3::new(self.origin[0][lane], self.origin[1][lane], self.origin[2][lane]),
+            direction: DVec3::new(
+                self.direction[0][lane],
+                self.direction[1][lane],
+                self.direction[2][lane],
+            ),
+            t_max: self.t_max[lane],
+        }
+    }
+}
+
+impl LinearScan {
+    /// [`LinearScan::occluded_leaving`] of the four rays of `rays` whose
+    /// lanes `lanes` marks (lane `i` in bit `i`): the bits of those that
+    /// are occluded. Each sphere's and plane's test runs in the lanes, one
+    /// ray per lane, with the scalar test's operations in their order, and
+    /// the lanes a sphere's quick checks leave open go to its precise test
+    /// one by one; every other primitive is asked one ray at a time. The
+    /// answers are the scalar query's: the plane a ray leaves is passed
+    /// over exactly where [`LinearScan::occluded_leaving`] passes it over.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub unsafe fn occluded_rays_side_by_side_avx2(
+        &self,
+        primitives: &[Primitive],
+        shared: &SharedGeometry,
+        rays: &ShadowRayLanes,
+        lanes: u32,
+    ) -> u32 {
+        use crate::geometry::lanes::Lane;
+        use crate::geometry::lanes::avx::F64x4Avx;
+        use crate::geometry::shapes::line_passes_wide_of;
+        // SAFETY (every `load` below): the function runs only where the
+        // CPU has AVX2 and FMA.
+        let load = |values: [f64; LANES]| unsafe { F64x4Avx::load(values) };
+        let (ox, oy, oz) = (load(rays.origin[0]), load(rays.origin[1]), load(rays.origin[2]));
+        let (dx, dy, dz) = (
+            load(rays.direction[0]),
+            load(rays.direction[1]),
+            load(rays.direction[2]),
+        );
+        let t_max = load(rays.t_max);
+        let zero = t_max.constant(0.0);
+        let mut blocked = 0u32;
+        if !self.spheres.is_empty() {
+            // `d.length_squared()` per ray.
+            let a = dx * dx + dy * dy + dz * dz;
+            let a_numbers = a.to_array();
+            for scanned in &self.spheres {
+                let sphere = &scanned.sphere;
+                let (fx, fy, fz) = (
+                    ox - zero.constant(sphere.center.x),
+                    oy - zero.constant(sphere.center.y),
+                    oz - zero.constant(sphere.center.z),
+                );
+                let f_squared = fx * fx + fy * fy + fz * fz;
+                let radius_squared = zero.constant(sphere.radius * sphere.radius);
+                let c = f_squared - radius_squared;
+                let h = fx * dx + fy * dy + fz * dz;
+                let missed = F64x4Avx::both(c.greater_than(zero), h.greater_than(zero))
+                    .or(line_passes_wide_of(radius_squared, f_squared, a, h))
+                    .bits();
+                let open = lanes & !blocked & !missed;
+                if open == 0 {
+                    continue;
+                }
+                let (f, c, h) = (
+                    [fx.to_array(), fy.to_array(), fz.to_array()],
+                    c.to_array(),
+                    h.to_array(),
+                );
+                for lane in 0..LANES {
+                    if open & (1 << lane) != 0 {
+                        let offset = DVec3::new(f[0][lane], f[1][lane], f[2][lane]);
+                        let ray = rays.ray(lane);
+                        if sphere
+                            .precise_hit_distance(offset, c[lane], a_numbers[lane], h[lane], &ray)
+                            .is_some()
+                        {
+                            blocked |= 1 << lane;
+                        }
+                    }
+                }
+                if blocked == lanes {
+                    return blocked;
+                }
+            }
+        }
+        // The scalar query passes over the plane a ray leaves only where it
+        // scans one primitive after another.
+        let skips_leaving = !self.occlusion_in_lanes_pays();
+        for plane in &self.planes {
+            let (nx, ny, nz) = (
+                zero.constant(plane.normal.x),
+                zero.constant(plane.normal.y),
+                zero.constant(plane.normal.z),
+            );
+            // `normal.dot(point - origin)` and `normal.dot(direction)`; a
+            // zero denominator gives an infinite or NaN quotient, which the
+            // range rejects as `plane_hit_parameter_with`'s own check does.
+            let origin_term = nx * (zero.constant(plane.point.x) - ox)
+                + ny * (zero.constant(plane.point.y) - oy)
+                + nz * (zero.constant(plane.point.z) - oz);
+            let denominator = nx * dx + ny * dy + nz * dz;
+            let t = origin_term / denominator;
+            let mut accepted = F64x4Avx::both(t.greater_than(zero), t_max.greater_than(t)).bits();
+            if skips_leaving {
+                for lane in 0..LANES {
+                    if rays.leaving[lane] == plane.index {
+                        accepted &= !(1 << lane);
+                    }
+                }
+            }
+            blocked |= accepted & lanes;
+            if blocked == lanes {
+                return blocked;
+            }
+        }
+        for other in &self.others {
+            for lane in 0..LANES {
+                if (lanes & !blocked) & (1 << lane) != 0
+                    && Self::other_blocks(other, primitives, shared, &rays.ray(lane))
+                {
+                    blocked |= 1 << lane;
+                }
+            }
+            if blocked == lanes {
+                return blocked;
+            }
+        }
+        blocked
+    }
+
+    /// The world-space plane or sphere of primitive `index`, where the
+    /// scan holds it in its plane or sphere list.
+    #[inline(always)]
+    pub fn world_space_shape(primitives: &[Primitive], index: u32) -> Option<&Shape> {
+        let primitive = &primitives[index as usize];
+        match &primitive.shape {
+            PrimitiveShape::Single(shape @ (Shape::Plane(_) | Shape::Sphere(_)))
+                if primitive.transform.is_none() =>
+            {
+                Some(shape)
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Rays from one origin as numbers, lane `i` at index `i`.
 struct LaneRays {
     origin: DVec3,

@@ -10,6 +10,7 @@
 pub mod differentials;
 pub mod disc_pattern;
 pub mod media;
+pub mod packet_shading;
 pub mod visibility;
 pub mod whitted;
 

@@ -701,6 +701,10 @@ fn trace_pixel_samples<O: TraceObserver>(
 ) {
     let mut next = 0;
     let mut packet = CameraPacket::default();
+    #[cfg(target_arch = "x86_64")]
+    let shades_packets = !O::ACTIVE
+        && crate::cpu_features::has_avx2_and_fma()
+        && crate::integrator::packet_shading::packet_shading_applies(world, settings);
     while count - next >= PACKET_RAYS as u32 {
         let mut keys = [SampleKey::default(); PACKET_RAYS];
         let mut offsets = [glam::DVec2::ZERO; PACKET_RAYS];
@@ -713,6 +717,35 @@ fn trace_pixel_samples<O: TraceObserver>(
         let mut first_hits = [None; PACKET_RAYS];
         let hits_found =
             world.intersects_side_by_side() && world.nearest_from_one_origin(&packet.rays, &mut first_hits);
+        // The four samples shaded side by side where the packet allows it
+        // (`integrator::packet_shading`): the same colours and counts.
+        #[cfg(target_arch = "x86_64")]
+        if hits_found && shades_packets {
+            // SAFETY: `shades_packets` checked that the CPU has AVX2 and FMA.
+            let colors = unsafe {
+                crate::integrator::packet_shading::shade_camera_packet_avx2(
+                    world,
+                    settings,
+                    &packet.rays,
+                    &first_hits,
+                    &mut stats.counts,
+                )
+            };
+            if let Some(colors) = colors {
+                for mut color in colors {
+                    if !crate::color::all_channels_finite(color) {
+                        stats.counts.non_finite_samples += 1;
+                        color = Color::ZERO;
+                    }
+                    samples.take_color(next, color);
+                    next += 1;
+                }
+                // As the tracer leaves it after a camera ray with hard
+                // shadows (or none): no soft-shadow variance.
+                scratch.shadow_variance = Color::ZERO;
+                continue;
+            }
+        }
         for lane in 0..PACKET_RAYS {
             let known_first_hit = if hits_found { Some(first_hits[lane]) } else { None };
             let color = trace_camera_sample(

@@ -1,0 +1,561 @@
+//! A camera packet's four first hits shaded side by side in AVX2 lanes.
+//!
+//! The scalar tracer shades one camera sample after another, and each
+//! sample is a long chain of dependent operations (the hit's surface point,
+//! the light's direction with its square root and division, the shadow ray,
+//! the Phong terms) that one sample runs alone: about 950 instructions, too
+//! many for the processor to overlap one sample's chain with the next
+//! one's (docs/performance.md, nineteenth and twenty-first rounds). Here the
+//! four samples of a camera packet whose hits the linear scan found side by
+//! side go through those steps together, one sample per lane, from the
+//! surface points to the colours, with the values kept in registers.
+//!
+//! It covers the common case and leaves the rest to the tracer: hits on
+//! world-space planes and spheres (or misses), materials without a texture
+//! that spawn no secondary rays, point lights, hard shadows or none, and
+//! no observer. A packet with any other lane returns `None`, and the
+//! caller traces its samples one by one.
+//!
+//! Every lane gets the scalar tracer's operations in its order, so the
+//! colours and the rays counted are the tracer's, bit for bit
+//! (`packet_shading_gives_the_tracers_bits`). Only the order in which the
+//! scan tests a shadow ray's primitives differs, which never changes an
+//! any-hit answer.
+
+#[cfg(target_arch = "x86_64")]
+pub use avx2::shade_camera_packet_avx2;
+
+/// Whether a render's packets may be shaded side by side: it follows no
+/// footprints, casts hard shadows or none, and its lights are points.
+#[inline(always)]
+pub fn packet_shading_applies(world: &crate::world::World, settings: &crate::render::RenderSettings) -> bool {
+    !world.needs_footprints
+        && settings.sampling.soft_shadow_rays.is_none()
+        && world
+            .lights
+            .iter()
+            .all(|light| matches!(light.kind, crate::shading::light::LightKind::Point))
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use crate::accel::linear::{LinearScan, ShadowRayLanes};
+    use crate::accel::{Accelerator, PACKET_RAYS};
+    use crate::color::Color;
+    use crate::geometry::lanes::avx::{F64x4Avx, MaskAvx};
+    use crate::geometry::lanes::{LANES, Lane};
+    use crate::geometry::ray::{POSITION_ERROR_ULPS, Ray};
+    use crate::geometry::shapes::Shape;
+    use crate::integrator::RayCounts;
+    use crate::render::RenderSettings;
+    use crate::world::World;
+
+    /// Three numbers per lane: a position, a direction or a colour.
+    #[derive(Clone, Copy)]
+    struct Triple {
+        x: F64x4Avx,
+        y: F64x4Avx,
+        z: F64x4Avx,
+    }
+
+    impl Triple {
+        #[inline(always)]
+        fn add(self, other: Triple) -> Triple {
+            Triple {
+                x: self.x + other.x,
+                y: self.y + other.y,
+                z: self.z + other.z,
+            }
+        }
+        #[inline(always)]
+        fn sub(self, other: Triple) -> Triple {
+            Triple {
+                x: self.x - other.x,
+                y: self.y - other.y,
+                z: self.z - other.z,
+            }
+        }
+        /// Lane-wise products, component by component.
+        #[inline(always)]
+        fn mul(self, other: Triple) -> Triple {
+            Triple {
+                x: self.x * other.x,
+                y: self.y * other.y,
+                z: self.z * other.z,
+            }
+        }
+        #[inline(always)]
+        fn scale(self, factor: F64x4Avx) -> Triple {
+            Triple {
+                x: self.x * factor,
+                y: self.y * factor,
+                z: self.z * factor,
+            }
+        }
+        #[inline(always)]
+        fn divide(self, divisor: F64x4Avx) -> Triple {
+            Triple {
+                x: self.x / divisor,
+                y: self.y / divisor,
+                z: self.z / divisor,
+            }
+        }
+        #[inline(always)]
+        fn negate(self) -> Triple {
+            Triple {
+                x: -self.x,
+                y: -self.y,
+                z: -self.z,
+            }
+        }
+        /// glam's `dot`: `(x x') + (y y') + (z z')`.
+        #[inline(always)]
+        fn dot(self, other: Triple) -> F64x4Avx {
+            self.x * other.x + self.y * other.y + self.z * other.z
+        }
+        /// glam's `abs().max_element()`: `max(max(|x|, |y|), |z|)` with
+        /// `max(a, b) = if a > b { a } else { b }`.
+        #[inline(always)]
+        fn max_abs_component(self) -> F64x4Avx {
+            let (x, y, z) = (self.x.abs(), self.y.abs(), self.z.abs());
+            let larger = F64x4Avx::select(x.greater_than(y), x, y);
+            F64x4Avx::select(larger.greater_than(z), larger, z)
+        }
+        #[inline(always)]
+        fn select(mask: MaskAvx, when_true: Triple, when_false: Triple) -> Triple {
+            Triple {
+                x: F64x4Avx::select(mask, when_true.x, when_false.x),
+                y: F64x4Avx::select(mask, when_true.y, when_false.y),
+                z: F64x4Avx::select(mask, when_true.z, when_false.z),
+            }
+        }
+        /// Per lane, whether any component differs (`DVec3`'s `!=`).
+        #[inline(always)]
+        fn differs(self, other: Triple) -> MaskAvx {
+            F64x4Avx::either(
+                F64x4Avx::not(self.x.equal(other.x)),
+                F64x4Avx::either(
+                    F64x4Avx::not(self.y.equal(other.y)),
+                    F64x4Avx::not(self.z.equal(other.z)),
+                ),
+            )
+        }
+        #[inline(always)]
+        fn to_arrays(self) -> [[f64; LANES]; 3] {
+            [self.x.to_array(), self.y.to_array(), self.z.to_array()]
+        }
+    }
+
+    /// The same vector in every lane.
+    #[inline(always)]
+    fn splat(zero: F64x4Avx, v: glam::DVec3) -> Triple {
+        Triple {
+            x: zero.constant(v.x),
+            y: zero.constant(v.y),
+            z: zero.constant(v.z),
+        }
+    }
+
+    /// Four vectors, one per lane.
+    #[inline(always)]
+    unsafe fn lanes_of(vectors: &[glam::DVec3; LANES]) -> Triple {
+        // SAFETY: the caller runs where the CPU has AVX2 and FMA.
+        unsafe {
+            Triple {
+                x: F64x4Avx::load(vectors.map(|v| v.x)),
+                y: F64x4Avx::load(vectors.map(|v| v.y)),
+                z: F64x4Avx::load(vectors.map(|v| v.z)),
+            }
+        }
+    }
+
+    /// A lane mask from bits (lane `i` in bit `i`).
+    #[inline(always)]
+    fn mask_of(zero: F64x4Avx, bits: u32) -> MaskAvx {
+        let mut numbers = [0.0; LANES];
+        for (lane, number) in numbers.iter_mut().enumerate() {
+            *number = if bits & (1 << lane) != 0 { 1.0 } else { 0.0 };
+        }
+        // SAFETY: a lane value exists only where the CPU has AVX2.
+        unsafe { F64x4Avx::load(numbers) }.greater_than(zero)
+    }
+
+    /// What the lanes need of one lane's hit, gathered one lane at a time.
+    #[derive(Clone, Copy, Default)]
+    struct LaneHit {
+        t: f64,
+        /// The plane's point or the sphere's centre.
+        point: glam::DVec3,
+        /// The plane's normal (zero for a sphere).
+        plane_normal: glam::DVec3,
+        radius: f64,
+        primitive: u32,
+        ambient: Color,
+        diffuse: Color,
+        specular: Color,
+        shininess: f64,
+    }
+
+    /// The colours of the four camera samples whose rays are `rays` and
+    /// whose nearest hits (as the linear scan found them side by side) are
+    /// `first_hits`, the rays they cast counted in `counts`; `None` (and
+    /// nothing counted) where some lane needs the scalar tracer. The
+    /// render must satisfy [`super::packet_shading_applies`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub unsafe fn shade_camera_packet_avx2(
+        world: &World,
+        settings: &RenderSettings,
+        rays: &[Ray; PACKET_RAYS],
+        first_hits: &[Option<(f64, u32, u32)>; PACKET_RAYS],
+        counts: &mut RayCounts,
+    ) -> Option<[Color; PACKET_RAYS]> {
+        let Accelerator::Linear(scan) = &world.accelerator else {
+            return None;
+        };
+        let mode = &settings.mode;
+        let mut hits = [LaneHit::default(); LANES];
+        let (mut hit_bits, mut sphere_bits, mut reflects_bits, mut specular_bits) = (0u32, 0u32, 0u32, 0u32);
+        for lane in 0..LANES {
+            let Some((t, part, index)) = first_hits[lane] else {
+                continue;
+            };
+            let shape = LinearScan::world_space_shape(&world.primitives, index)?;
+            let material =
+                &world.materials[world.primitives[index as usize].material_of_part(part, &world.shared)];
+            let spawns_any = match material.refractive_index {
+                Some(_) => mode.reflection || mode.refraction,
+                None => mode.reflection && material.reflectivity > 0.0,
+            };
+            if material.texture.is_some() || (spawns_any && settings.reflection_depth > 0) {
+                return None;
+            }
+            let hit = &mut hits[lane];
+            (hit.t, hit.primitive) = (t, index);
+            match *shape {
+                Shape::Plane(ref plane) => (hit.point, hit.plane_normal) = (plane.point, plane.normal),
+                Shape::Sphere(ref sphere) => {
+                    (hit.point, hit.radius) = (sphere.center, sphere.radius);
+                    sphere_bits |= 1 << lane;
+                }
+                _ => return None,
+            }
+            (hit.ambient, hit.diffuse, hit.specular, hit.shininess) = (
+                material.ambient,
+                material.diffuse,
+                material.specular,
+                material.shininess,
+            );
+            hit_bits |= 1 << lane;
+            if material.reflects_direct_light(mode.full_phong) {
+                reflects_bits |= 1 << lane;
+            }
+            if mode.full_phong && material.specular != Color::ZERO {
+                specular_bits |= 1 << lane;
+            }
+        }
+        counts.camera += PACKET_RAYS as u64;
+        // SAFETY (every `load` and `lanes_of`): the CPU has AVX2 and FMA.
+        let load = |numbers: [f64; LANES]| unsafe { F64x4Avx::load(numbers) };
+        let zero = load([0.0; LANES]);
+        let one = zero.constant(1.0);
+        let error_ulps = zero.constant(POSITION_ERROR_ULPS * f64::EPSILON);
+        let origin = unsafe { lanes_of(&rays.map(|ray| ray.origin)) };
+        let direction = unsafe { lanes_of(&rays.map(|ray| ray.direction)) };
+        let t = load(hits.map(|hit| hit.t));
+        let point = unsafe { lanes_of(&hits.map(|hit| hit.point)) };
+        let is_sphere = mask_of(zero, sphere_bits);
+
+        // `Ray::at`, then each shape's `surface_point`.
+        let raw = origin.add(direction.scale(t));
+        let plane_normal = unsafe { lanes_of(&hits.map(|hit| hit.plane_normal)) };
+        // `point_on_plane`: the point projected back onto the plane.
+        let plane_position = raw.sub(plane_normal.scale(plane_normal.dot(raw.sub(point))));
+        let plane_error = error_ulps * (plane_position.max_abs_component() + point.max_abs_component());
+        // `Sphere::surface_point`: the point reprojected onto the sphere.
+        let radius = load(hits.map(|hit| hit.radius));
+        let outward = raw.sub(point);
+        let length = outward.dot(outward).sqrt();
+        let sphere_normal = Triple::select(
+            length.greater_than(zero),
+            outward.divide(length),
+            splat(zero, glam::DVec3::Y),
+        );
+        let sphere_position = point.add(sphere_normal.scale(radius));
+        let sphere_error = error_ulps * (point.max_abs_component() + radius);
+        let position = Triple::select(is_sphere, sphere_position, plane_position);
+        let normal = Triple::select(is_sphere, sphere_normal, plane_normal);
+        let error_bound = F64x4Avx::select(is_sphere, sphere_error, plane_error);
+
+        // `shade_direct`: sides, the ambient term, then each light.
+        // `facing_normal` (the geometric normal on the ray's side) and
+        // `shading_normal_on_side` (the shading normal, here the same,
+        // turned to that side).
+        let facing = Triple::select(zero.greater_than(normal.dot(direction)), normal, normal.negate());
+        let shading = Triple::select(zero.greater_than(normal.dot(facing)), normal.negate(), normal);
+        let against_normal = facing.differs(normal);
+        let to_viewer = direction.negate();
+        let ambient = unsafe { lanes_of(&hits.map(|hit| hit.ambient)) };
+        let mut color = ambient.mul(splat(zero, world.ambient));
+        let lit_lanes = hit_bits & reflects_bits;
+        if lit_lanes != 0 {
+            let diffuse = unsafe { lanes_of(&hits.map(|hit| hit.diffuse)) };
+            let specular = unsafe { lanes_of(&hits.map(|hit| hit.specular)) };
+            // `SurfacePoint::offset_distance`.
+            let offset_distance = error_bound * (normal.x.abs() + normal.y.abs() + normal.z.abs());
+            let shadow_origin = position.add(facing.scale(offset_distance));
+            let casts_shadow_rays = mode.shadow;
+            for light in &world.lights {
+                // `light_towards_side`.
+                let to_light = splat(zero, light.position).sub(position);
+                let below_normal = zero.greater_than(normal.dot(to_light));
+                // `(n.l < 0) == against_normal`.
+                let on_side = F64x4Avx::not(F64x4Avx::either(
+                    F64x4Avx::both(below_normal, F64x4Avx::not(against_normal)),
+                    F64x4Avx::both(F64x4Avx::not(below_normal), against_normal),
+                ));
+                let distance = to_light.dot(to_light).sqrt();
+                let apart = F64x4Avx::not(distance.equal(zero));
+                let light_direction = to_light.divide(distance);
+                let active = lit_lanes & F64x4Avx::both(on_side, apart).bits();
+                if active == 0 {
+                    continue;
+                }
+                let mut seen = active;
+                if casts_shadow_rays {
+                    counts.light_queries += u64::from(active.count_ones());
+                    counts.shadow += u64::from(active.count_ones());
+                    // `spawn_ray_along_from_side` with `shadow_stop_short`.
+                    let light_magnitude = light.position.abs().max_element();
+                    let stop_short = error_ulps * (zero.constant(light_magnitude) + distance);
+                    let reach = distance - stop_short - offset_distance;
+                    let t_max = F64x4Avx::select(reach.greater_than(zero), reach, zero);
+                    let shadow_rays = ShadowRayLanes {
+                        origin: shadow_origin.to_arrays(),
+                        direction: light_direction.to_arrays(),
+                        t_max: t_max.to_array(),
+                        leaving: hits.map(|hit| hit.primitive),
+                    };
+                    // SAFETY: the CPU has AVX2 and FMA.
+                    let blocked = unsafe {
+                        scan.occluded_rays_side_by_side_avx2(
+                            &world.primitives,
+                            &world.shared,
+                            &shadow_rays,
+                            active,
+                        )
+                    };
+                    seen &= !blocked;
+                    if seen == 0 {
+                        continue;
+                    }
+                }
+                // The light's response: diffuse, then the highlight.
+                let cos_light = shading.dot(light_direction);
+                let cos_light = F64x4Avx::select(cos_light.greater_than(zero), cos_light, zero);
+                let mut response = diffuse.scale(cos_light);
+                let highlighted = seen & specular_bits;
+                if highlighted != 0 {
+                    let mirrored = shading.scale(zero.constant(2.0) * cos_light).sub(light_direction);
+                    let cos_highlight = mirrored.dot(to_viewer);
+                    let shows = highlighted & cos_highlight.greater_than(zero).bits();
+                    if shows != 0 {
+                        let (cosines, lights) = (cos_highlight.to_array(), cos_light.to_array());
+                        let mut factors = [0.0; LANES];
+                        for lane in 0..LANES {
+                            if shows & (1 << lane) != 0 {
+                                factors[lane] = cosines[lane].powf(hits[lane].shininess) * lights[lane];
+                            }
+                        }
+                        let highlight = response.add(specular.scale(load(factors)));
+                        response = Triple::select(mask_of(zero, shows), highlight, response);
+                    }
+                }
+                // `radiance * emission * response`, the point light's
+                // emission being 1 and its visibility 1.
+                let contribution = splat(zero, light.radiance * 1.0).mul(response);
+                color = Triple::select(mask_of(zero, seen), color.add(contribution), color);
+            }
+        }
+        // `total += weight * base_color * local` from zero (the weight and
+        // an untextured base colour are white), or the background.
+        let background = splat(zero, world.background).scale(one);
+        let local = Triple::select(mask_of(zero, hit_bits), color.scale(one), background);
+        let total = splat(zero, Color::ZERO).add(local).to_arrays();
+        let mut colors = [Color::ZERO; PACKET_RAYS];
+        for (lane, color) in colors.iter_mut().enumerate() {
+            *color = Color::new(total[0][lane], total[1][lane], total[2][lane]);
+        }
+        Some(colors)
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::accel::PACKET_RAYS;
+    use crate::color::Color;
+    use crate::integrator::{NoObserver, RayCounts, TraceScratch, trace_camera_ray_with_first_hit};
+    use crate::sampling::SampleKey;
+    use crate::scene::{LoadedScene, SceneOverrides, load_scene_text};
+
+    /// Packets of four camera rays through each pixel of `loaded`: where
+    /// [`shade_camera_packet_avx2`] shades one, each lane's colour and the
+    /// rays counted must be the tracer's, bit for bit. Returns how many
+    /// packets it shaded and how many it was asked.
+    fn compare_with_the_tracer(name: &str, loaded: &LoadedScene) -> (usize, usize) {
+        let (world, settings) = (&loaded.world, &loaded.settings);
+        if !packet_shading_applies(world, settings) || !world.intersects_side_by_side() {
+            return (0, 0);
+        }
+        let camera = &settings.camera;
+        let mut scratch = TraceScratch::default();
+        let (mut shaded, mut asked) = (0, 0);
+        for y in 0..camera.height {
+            for x in 0..camera.width {
+                let film = [(0.2, 0.3), (0.7, 0.1), (0.4, 0.8), (0.9, 0.6)]
+                    .map(|(dx, dy)| (f64::from(x) + dx, f64::from(y) + dy));
+                let rays = film.map(|(fx, fy)| camera.primary_ray(fx, fy));
+                let mut first_hits = [None; PACKET_RAYS];
+                assert!(world.nearest_from_one_origin(&rays, &mut first_hits));
+                let mut packet_counts = RayCounts::default();
+                asked += 1;
+                // SAFETY: the caller checked the CPU.
+                let Some(colors) = (unsafe {
+                    shade_camera_packet_avx2(world, settings, &rays, &first_hits, &mut packet_counts)
+                }) else {
+                    assert_eq!(
+                        packet_counts,
+                        RayCounts::default(),
+                        "{name}: counted a packet it did not shade"
+                    );
+                    continue;
+                };
+                shaded += 1;
+                let mut counts = RayCounts::default();
+                for lane in 0..PACKET_RAYS {
+                    let key = SampleKey::new(settings.seed, x, y, lane as u32);
+                    let want = trace_camera_ray_with_first_hit(
+                        world,
+                        settings,
+                        rays[lane],
+                        Some(first_hits[lane]),
+                        None,
+                        &key,
+                        &mut scratch,
+                        &mut counts,
+                        &mut NoObserver,
+                    );
+                    let bits = |c: Color| c.to_array().map(f64::to_bits);
+                    assert_eq!(
+                        bits(colors[lane]),
+                        bits(want),
+                        "{name}: pixel ({x}, {y}) lane {lane}: {} against {want}",
+                        colors[lane]
+                    );
+                }
+                assert_eq!(packet_counts, counts, "{name}: pixel ({x}, {y}): rays counted");
+            }
+        }
+        (shaded, asked)
+    }
+
+    fn small() -> SceneOverrides {
+        SceneOverrides {
+            width: Some(40),
+            height: Some(30),
+            ..SceneOverrides::default()
+        }
+    }
+
+    /// A room of planes and spheres that exercises every branch: misses,
+    /// two point lights (one under the floor, below the horizon of most
+    /// points), Phong highlights, a black material that light does not
+    /// shade, a mirror the packets must leave to the tracer, spheres cut
+    /// by planes and shadows between them; with each render mode.
+    const ROOM: &str = r#"(
+        camera: (eye: (0.5, 2.0, 6.5), look_at: (0, 0.8, 0), fov: 60, width: 40, height: 30),
+        render: (mode: MODE, reflection_depth: 2, background: (0.2, 0.1, 0.05), ambient: (0.1, 0.12, 0.14)),
+        materials: {
+            "floor": (diffuse: (0.6, 0.6, 0.55), specular: (0, 0, 0)),
+            "glossy": (diffuse: (0.6, 0.5, 0.1), specular: (0.5, 0.5, 0.5), shininess: 50),
+            "soft": (diffuse: (0.2, 0.3, 0.7), specular: (0.3, 0.3, 0.3), shininess: 7.5),
+            "black": (ambient: (0, 0, 0), diffuse: (0, 0, 0), specular: (0, 0, 0)),
+            "mirror": (diffuse: (0, 0, 0), ambient: (0, 0, 0), specular: (0, 0, 0), reflectivity: 0.9),
+        },
+        lights: [
+            Point(position: (2, 4, 3), radius: 0),
+            Point(position: (-1, -2, 1), radius: 0, color: (0.4, 0.5, 0.6), intensity: 0.85),
+        ],
+        objects: [
+            Plane(material: "floor"),
+            Plane(point: (0, 0, -3), normal: (0, 0, 1), material: "soft"),
+            Plane(point: (-4, 0, 0), normal: (1, 0, 0), material: "black"),
+            Sphere(center: (0, 0.7, 0), radius: 0.7, material: "glossy"),
+            Sphere(center: (1.4, 0.2, 1), radius: 0.5, material: "soft"),
+            Sphere(center: (-1.5, 1.6, -0.5), radius: 0.4, material: "black"),
+            Sphere(center: (-1.6, 0.5, 1.2), radius: 0.45, material: "mirror"),
+            Sphere(center: (2.2, 2.5, -1), radius: 0.6, material: "glossy"),
+        ],
+    )"#;
+
+    #[test]
+    fn packet_shading_gives_the_tracers_bits() {
+        if !crate::cpu_features::has_avx2_and_fma() {
+            eprintln!("this CPU has no AVX2 and FMA: packets are shaded one sample at a time");
+            return;
+        }
+        let mut shaded_in_all = 0;
+        for mode in [
+            "[FullPhong, Shadow]",
+            "[FullPhong]",
+            "[Shadow]",
+            "[FullPhong, Shadow, Reflection]",
+            "[FullPhong, Shadow, SSAA16]",
+        ] {
+            let text = ROOM.replace("MODE", mode);
+            let loaded =
+                load_scene_text(&text, "room.ron", &small()).unwrap_or_else(|e| panic!("{mode}: {e}"));
+            let (shaded, asked) = compare_with_the_tracer(mode, &loaded);
+            // Most packets qualify; those meeting the mirror (with
+            // reflections on) go to the tracer.
+            assert!(
+                shaded * 10 > asked * 8,
+                "{mode}: {shaded} of {asked} packets shaded side by side"
+            );
+            shaded_in_all += shaded;
+        }
+        assert!(shaded_in_all > 0);
+        // The gallery's scenes, where packets apply.
+        let scenes = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
+        for entry in std::fs::read_dir(&scenes).expect("scenes") {
+            let path = entry.expect("entry").path();
+            if path.extension().is_none_or(|e| e != "ron") {
+                continue;
+            }
+            let loaded = crate::scene::load_scene_file(&path, &small()).unwrap_or_else(|e| panic!("{e}"));
+            compare_with_the_tracer(&path.display().to_string(), &loaded);
+        }
+    }
+
+    /// A soft shadow, a spot light or a texture filtered over the
+    /// footprint keeps a render's packets with the tracer.
+    #[test]
+    fn packet_shading_leaves_what_it_does_not_cover_to_the_tracer() {
+        let room = ROOM.replace("MODE", "[FullPhong, Shadow]");
+        let load = |text: &str| load_scene_text(text, "room.ron", &small()).expect("scene");
+        assert!(packet_shading_applies(&load(&room).world, &load(&room).settings));
+        let soft = room.replace("[FullPhong, Shadow]", "[FullPhong, Shadow, SoftShadowLow]");
+        let soft = load(&soft);
+        assert!(!packet_shading_applies(&soft.world, &soft.settings));
+        let spot = room.replace(
+            "Point(position: (2, 4, 3), radius: 0)",
+            "Spot(position: (2, 4, 3), direction: (-2, -4, -3), cone_angle: 30, falloff: 1)",
+        );
+        let spot = load(&spot);
+        assert!(!packet_shading_applies(&spot.world, &spot.settings));
+    }
+}
