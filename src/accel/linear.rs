@@ -1205,16 +1205,18 @@ impl LinearScan {
         use crate::geometry::lanes::Lane;
         use crate::geometry::lanes::avx::F64x4Avx;
         use crate::geometry::shapes::line_passes_wide_of;
-        // SAFETY (every `load` below): the function runs only where the
-        // CPU has AVX2 and FMA.
-        let load = |values: [f64; LANES]| unsafe { F64x4Avx::load(values) };
-        let (ox, oy, oz) = (load(rays.origin[0]), load(rays.origin[1]), load(rays.origin[2]));
-        let (dx, dy, dz) = (
-            load(rays.direction[0]),
-            load(rays.direction[1]),
-            load(rays.direction[2]),
-        );
-        let t_max = load(rays.t_max);
+        // SAFETY: the function runs only where the CPU has AVX2 and FMA.
+        let (ox, oy, oz, dx, dy, dz, t_max) = unsafe {
+            (
+                F64x4Avx::load(rays.origin[0]),
+                F64x4Avx::load(rays.origin[1]),
+                F64x4Avx::load(rays.origin[2]),
+                F64x4Avx::load(rays.direction[0]),
+                F64x4Avx::load(rays.direction[1]),
+                F64x4Avx::load(rays.direction[2]),
+                F64x4Avx::load(rays.t_max),
+            )
+        };
         let zero = t_max.constant(0.0);
         let mut blocked = 0u32;
         if !self.spheres.is_empty() {
@@ -1304,21 +1306,6 @@ impl LinearScan {
             }
         }
         blocked
-    }
-
-    /// The world-space plane or sphere of primitive `index`, where the
-    /// scan holds it in its plane or sphere list.
-    #[inline(always)]
-    pub fn world_space_shape(primitives: &[Primitive], index: u32) -> Option<&Shape> {
-        let primitive = &primitives[index as usize];
-        match &primitive.shape {
-            PrimitiveShape::Single(shape @ (Shape::Plane(_) | Shape::Sphere(_)))
-                if primitive.transform.is_none() =>
-            {
-                Some(shape)
-            }
-            _ => None,
-        }
     }
 }
 

@@ -57,7 +57,7 @@ impl CappedHyperboloid {
 
     /// A cap's disc: `BOTTOM_CAP_PART` or `TOP_CAP_PART`.
     #[inline(always)]
-    fn cap(&self, part: u32) -> Disc {
+    pub(crate) fn cap(&self, part: u32) -> Disc {
         if part == BOTTOM_CAP_PART {
             Disc {
                 center: DVec3::new(0.0, self.surface.y_min, 0.0),

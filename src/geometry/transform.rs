@@ -132,6 +132,18 @@ impl Transform {
         self.translation_only
     }
 
+    /// For a placement by translation alone, what its mappings add: the
+    /// translation into object space, the one back to world space, and
+    /// the factor [`Transform::error_bound_to_world`] scales an error by.
+    #[inline(always)]
+    pub fn translations(&self) -> Option<(DVec3, DVec3, f64)> {
+        self.translation_only.then_some((
+            self.object_from_world.translation,
+            self.world_from_object.translation,
+            self.magnification,
+        ))
+    }
+
     #[inline(always)]
     pub fn point_to_world(&self, point: DVec3) -> DVec3 {
         if self.translation_only {

@@ -39,7 +39,8 @@ pub fn packet_shading_applies(world: &crate::world::World, settings: &crate::ren
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use crate::accel::linear::{LinearScan, ShadowRayLanes};
+    use crate::accel::linear::ShadowRayLanes;
+    use crate::accel::primitive::{PrimitiveShape, SURFACE_PART};
     use crate::accel::{Accelerator, PACKET_RAYS};
     use crate::color::Color;
     use crate::geometry::lanes::avx::{F64x4Avx, MaskAvx};
@@ -140,10 +141,30 @@ mod avx2 {
                 ),
             )
         }
+        /// `HyperboloidSurface::gradient` at this point: `(2 x, g y, 2 z)`
+        /// with `g = -2 slope slope` per lane.
+        #[inline(always)]
+        fn hyperboloid_gradient(self, two: F64x4Avx, gradient_y: F64x4Avx) -> Triple {
+            Triple {
+                x: two * self.x,
+                y: gradient_y * self.y,
+                z: two * self.z,
+            }
+        }
         #[inline(always)]
         fn to_arrays(self) -> [[f64; LANES]; 3] {
             [self.x.to_array(), self.y.to_array(), self.z.to_array()]
         }
+    }
+
+    /// Four numbers, one per lane.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[inline(always)]
+    unsafe fn load(numbers: [f64; LANES]) -> F64x4Avx {
+        // SAFETY: the caller's contract.
+        unsafe { F64x4Avx::load(numbers) }
     }
 
     /// The same vector in every lane.
@@ -184,16 +205,82 @@ mod avx2 {
     #[derive(Clone, Copy, Default)]
     struct LaneHit {
         t: f64,
-        /// The plane's point or the sphere's centre.
+        /// The plane's point, the sphere's centre or the cap's centre (in
+        /// object space for a cap).
         point: glam::DVec3,
-        /// The plane's normal (zero for a sphere).
+        /// The plane's or the cap's normal (zero for a sphere).
         plane_normal: glam::DVec3,
+        /// The sphere's radius, or the hyperboloid's waist radius.
         radius: f64,
+        /// A hyperboloid's `slope * slope`, `-2 slope slope` (the
+        /// gradient's y factor, in the order the scalar code rounds it)
+        /// and `waist_radius * waist_radius`.
+        slope_squared: f64,
+        gradient_y: f64,
+        waist_squared: f64,
+        /// A placement by translation: into object space, back to world
+        /// space, and its error magnification (see
+        /// [`crate::geometry::transform::Transform::translations`]).
+        to_object: glam::DVec3,
+        to_world: glam::DVec3,
+        magnification: f64,
         primitive: u32,
         ambient: Color,
         diffuse: Color,
         specular: Color,
         shininess: f64,
+    }
+
+    /// Lane `lane`'s hit gathered into `hit`, as the bits of `kinds`
+    /// record it: `None` where the lane needs the scalar tracer (a shape
+    /// the lanes do not make, a placement other than a translation).
+    #[inline(always)]
+    fn gather_shape(
+        world: &World,
+        (index, part): (u32, u32),
+        lane: usize,
+        hit: &mut LaneHit,
+        kinds: &mut LaneKinds,
+    ) -> Option<()> {
+        let primitive = &world.primitives[index as usize];
+        match &primitive.shape {
+            PrimitiveShape::Single(Shape::Plane(plane)) if primitive.transform.is_none() => {
+                (hit.point, hit.plane_normal) = (plane.point, plane.normal);
+            }
+            PrimitiveShape::Single(Shape::Sphere(sphere)) if primitive.transform.is_none() => {
+                (hit.point, hit.radius) = (sphere.center, sphere.radius);
+                kinds.sphere |= 1 << lane;
+            }
+            PrimitiveShape::CappedHyperboloid(capped) => {
+                if let Some(transform) = primitive.transform(&world.shared) {
+                    (hit.to_object, hit.to_world, hit.magnification) = transform.translations()?;
+                    kinds.placed |= 1 << lane;
+                }
+                if part == SURFACE_PART {
+                    let surface = &capped.surface;
+                    hit.radius = surface.waist_radius;
+                    hit.slope_squared = surface.slope * surface.slope;
+                    hit.gradient_y = -2.0 * surface.slope * surface.slope;
+                    hit.waist_squared = surface.waist_radius * surface.waist_radius;
+                    kinds.hyperboloid |= 1 << lane;
+                } else {
+                    let cap = capped.cap(part);
+                    (hit.point, hit.plane_normal) = (cap.center, cap.normal);
+                }
+            }
+            _ => return None,
+        }
+        Some(())
+    }
+
+    /// Which lanes hold which kind of hit, lane `i` in bit `i` (a lane in
+    /// none of them is a plane or a cap, or a miss).
+    #[derive(Clone, Copy, Default)]
+    struct LaneKinds {
+        sphere: u32,
+        hyperboloid: u32,
+        /// Placed by a translation (their points made in object space).
+        placed: u32,
     }
 
     /// The colours of the four camera samples whose rays are `rays` and
@@ -218,12 +305,12 @@ mod avx2 {
         };
         let mode = &settings.mode;
         let mut hits = [LaneHit::default(); LANES];
-        let (mut hit_bits, mut sphere_bits, mut reflects_bits, mut specular_bits) = (0u32, 0u32, 0u32, 0u32);
+        let mut kinds = LaneKinds::default();
+        let (mut hit_bits, mut reflects_bits, mut specular_bits) = (0u32, 0u32, 0u32);
         for lane in 0..LANES {
             let Some((t, part, index)) = first_hits[lane] else {
                 continue;
             };
-            let shape = LinearScan::world_space_shape(&world.primitives, index)?;
             let material =
                 &world.materials[world.primitives[index as usize].material_of_part(part, &world.shared)];
             let spawns_any = match material.refractive_index {
@@ -235,14 +322,7 @@ mod avx2 {
             }
             let hit = &mut hits[lane];
             (hit.t, hit.primitive) = (t, index);
-            match *shape {
-                Shape::Plane(ref plane) => (hit.point, hit.plane_normal) = (plane.point, plane.normal),
-                Shape::Sphere(ref sphere) => {
-                    (hit.point, hit.radius) = (sphere.center, sphere.radius);
-                    sphere_bits |= 1 << lane;
-                }
-                _ => return None,
-            }
+            gather_shape(world, (index, part), lane, hit, &mut kinds)?;
             (hit.ambient, hit.diffuse, hit.specular, hit.shininess) = (
                 material.ambient,
                 material.diffuse,
@@ -259,24 +339,33 @@ mod avx2 {
         }
         counts.camera += PACKET_RAYS as u64;
         // SAFETY (every `load` and `lanes_of`): the CPU has AVX2 and FMA.
-        let load = |numbers: [f64; LANES]| unsafe { F64x4Avx::load(numbers) };
-        let zero = load([0.0; LANES]);
+        let zero = unsafe { load([0.0; LANES]) };
         let one = zero.constant(1.0);
         let error_ulps = zero.constant(POSITION_ERROR_ULPS * f64::EPSILON);
         let origin = unsafe { lanes_of(&rays.map(|ray| ray.origin)) };
         let direction = unsafe { lanes_of(&rays.map(|ray| ray.direction)) };
-        let t = load(hits.map(|hit| hit.t));
+        let t = unsafe { load(hits.map(|hit| hit.t)) };
         let point = unsafe { lanes_of(&hits.map(|hit| hit.point)) };
-        let is_sphere = mask_of(zero, sphere_bits);
+        let is_sphere = mask_of(zero, kinds.sphere);
 
-        // `Ray::at`, then each shape's `surface_point`.
-        let raw = origin.add(direction.scale(t));
+        // `Ray::at` of the ray in the hit's object space (the world ray
+        // moved by a placement's translation), then each shape's
+        // `surface_point` there.
+        let placed = mask_of(zero, kinds.placed);
+        let object_origin = if kinds.placed != 0 {
+            let to_object = unsafe { lanes_of(&hits.map(|hit| hit.to_object)) };
+            Triple::select(placed, origin.add(to_object), origin)
+        } else {
+            origin
+        };
+        let raw = object_origin.add(direction.scale(t));
         let plane_normal = unsafe { lanes_of(&hits.map(|hit| hit.plane_normal)) };
-        // `point_on_plane`: the point projected back onto the plane.
+        // `point_on_plane` (planes and caps): the point projected back
+        // onto the plane.
         let plane_position = raw.sub(plane_normal.scale(plane_normal.dot(raw.sub(point))));
         let plane_error = error_ulps * (plane_position.max_abs_component() + point.max_abs_component());
         // `Sphere::surface_point`: the point reprojected onto the sphere.
-        let radius = load(hits.map(|hit| hit.radius));
+        let radius = unsafe { load(hits.map(|hit| hit.radius)) };
         let outward = raw.sub(point);
         let length = outward.dot(outward).sqrt();
         let sphere_normal = Triple::select(
@@ -286,9 +375,47 @@ mod avx2 {
         );
         let sphere_position = point.add(sphere_normal.scale(radius));
         let sphere_error = error_ulps * (point.max_abs_component() + radius);
-        let position = Triple::select(is_sphere, sphere_position, plane_position);
-        let normal = Triple::select(is_sphere, sphere_normal, plane_normal);
-        let error_bound = F64x4Avx::select(is_sphere, sphere_error, plane_error);
+        let mut position = Triple::select(is_sphere, sphere_position, plane_position);
+        let mut normal = Triple::select(is_sphere, sphere_normal, plane_normal);
+        let mut error_bound = F64x4Avx::select(is_sphere, sphere_error, plane_error);
+        if kinds.hyperboloid != 0 {
+            // `HyperboloidSurface::surface_point`: one Newton step along
+            // the gradient onto the surface, the gradient there normalised.
+            let is_hyperboloid = mask_of(zero, kinds.hyperboloid);
+            let slope_squared = unsafe { load(hits.map(|hit| hit.slope_squared)) };
+            let gradient_y = unsafe { load(hits.map(|hit| hit.gradient_y)) };
+            let waist_squared = unsafe { load(hits.map(|hit| hit.waist_squared)) };
+            let two = zero.constant(2.0);
+            let raw_gradient = raw.hyperboloid_gradient(two, gradient_y);
+            let gradient_squared = raw_gradient.dot(raw_gradient);
+            let implicit = raw.x * raw.x + raw.z * raw.z - slope_squared * raw.y * raw.y - waist_squared;
+            let stepped = raw.sub(raw_gradient.scale(implicit / gradient_squared));
+            let surface_position = Triple::select(gradient_squared.greater_than(zero), stepped, raw);
+            let direction_of_normal = surface_position.hyperboloid_gradient(two, gradient_y);
+            let normal_length_squared = direction_of_normal.dot(direction_of_normal);
+            let surface_normal = Triple::select(
+                normal_length_squared.greater_than(zero),
+                direction_of_normal.scale(one / normal_length_squared.sqrt()),
+                splat(zero, glam::DVec3::X),
+            );
+            let surface_error = error_ulps * (surface_position.max_abs_component() + radius);
+            position = Triple::select(is_hyperboloid, surface_position, position);
+            normal = Triple::select(is_hyperboloid, surface_normal, normal);
+            error_bound = F64x4Avx::select(is_hyperboloid, surface_error, error_bound);
+        }
+        if kinds.placed != 0 {
+            // `Primitive::surface_point` back in world space:
+            // `point_to_world`, `normal_to_world` (renormalised) and
+            // `error_bound_to_world`.
+            let to_world = unsafe { lanes_of(&hits.map(|hit| hit.to_world)) };
+            let magnification = unsafe { load(hits.map(|hit| hit.magnification)) };
+            let world_position = position.add(to_world);
+            let world_normal = normal.scale(one / normal.dot(normal).sqrt());
+            let world_error = error_bound * magnification + error_ulps * world_position.max_abs_component();
+            position = Triple::select(placed, world_position, position);
+            normal = Triple::select(placed, world_normal, normal);
+            error_bound = F64x4Avx::select(placed, world_error, error_bound);
+        }
 
         // `shade_direct`: sides, the ambient term, then each light.
         // `facing_normal` (the geometric normal on the ray's side) and
@@ -370,7 +497,7 @@ mod avx2 {
                                 factors[lane] = cosines[lane].powf(hits[lane].shininess) * lights[lane];
                             }
                         }
-                        let highlight = response.add(specular.scale(load(factors)));
+                        let highlight = response.add(specular.scale(unsafe { load(factors) }));
                         response = Triple::select(mask_of(zero, shows), highlight, response);
                     }
                 }
@@ -405,15 +532,16 @@ mod tests {
     /// Packets of four camera rays through each pixel of `loaded`: where
     /// [`shade_camera_packet_avx2`] shades one, each lane's colour and the
     /// rays counted must be the tracer's, bit for bit. Returns how many
-    /// packets it shaded and how many it was asked.
-    fn compare_with_the_tracer(name: &str, loaded: &LoadedScene) -> (usize, usize) {
+    /// packets it shaded, how many it was asked, and how many of the
+    /// lanes it shaded met a capped hyperboloid.
+    fn compare_with_the_tracer(name: &str, loaded: &LoadedScene) -> (usize, usize, usize) {
         let (world, settings) = (&loaded.world, &loaded.settings);
         if !packet_shading_applies(world, settings) || !world.intersects_side_by_side() {
-            return (0, 0);
+            return (0, 0, 0);
         }
         let camera = &settings.camera;
         let mut scratch = TraceScratch::default();
-        let (mut shaded, mut asked) = (0, 0);
+        let (mut shaded, mut asked, mut on_hyperboloids) = (0, 0, 0);
         for y in 0..camera.height {
             for x in 0..camera.width {
                 let film = [(0.2, 0.3), (0.7, 0.1), (0.4, 0.8), (0.9, 0.6)]
@@ -435,6 +563,16 @@ mod tests {
                     continue;
                 };
                 shaded += 1;
+                on_hyperboloids += first_hits
+                    .iter()
+                    .flatten()
+                    .filter(|(_, _, index)| {
+                        matches!(
+                            world.primitives[*index as usize].shape,
+                            crate::accel::primitive::PrimitiveShape::CappedHyperboloid(_)
+                        )
+                    })
+                    .count();
                 let mut counts = RayCounts::default();
                 for lane in 0..PACKET_RAYS {
                     let key = SampleKey::new(settings.seed, x, y, lane as u32);
@@ -460,7 +598,7 @@ mod tests {
                 assert_eq!(packet_counts, counts, "{name}: pixel ({x}, {y}): rays counted");
             }
         }
-        (shaded, asked)
+        (shaded, asked, on_hyperboloids)
     }
 
     fn small() -> SceneOverrides {
@@ -471,11 +609,13 @@ mod tests {
         }
     }
 
-    /// A room of planes and spheres that exercises every branch: misses,
-    /// two point lights (one under the floor, below the horizon of most
-    /// points), Phong highlights, a black material that light does not
-    /// shade, a mirror the packets must leave to the tracer, spheres cut
-    /// by planes and shadows between them; with each render mode.
+    /// A room of planes, spheres and capped hyperboloids that exercises
+    /// every branch: misses, two point lights (one under the floor, below
+    /// the horizon of most points), Phong highlights, a black material
+    /// that light does not shade, a mirror and a rotated hyperboloid the
+    /// packets must leave to the tracer, a hyperboloid in place and one
+    /// moved by a translation (caps of their own material), spheres cut
+    /// by planes and shadows between them all; with each render mode.
     const ROOM: &str = r#"(
         camera: (eye: (0.5, 2.0, 6.5), look_at: (0, 0.8, 0), fov: 60, width: 40, height: 30),
         render: (mode: MODE, reflection_depth: 2, background: (0.2, 0.1, 0.05), ambient: (0.1, 0.12, 0.14)),
@@ -494,7 +634,12 @@ mod tests {
             Plane(material: "floor"),
             Plane(point: (0, 0, -3), normal: (0, 0, 1), material: "soft"),
             Plane(point: (-4, 0, 0), normal: (1, 0, 0), material: "black"),
-            Sphere(center: (0, 0.7, 0), radius: 0.7, material: "glossy"),
+            Sphere(center: (0.9, 0.7, -0.7), radius: 0.7, material: "glossy"),
+            Hyperboloid(waist_radius: 0.25, slope: 0.6, y_min: 0, y_max: 0.9, material: "soft", cap_material: "glossy"),
+            Hyperboloid(waist_radius: 0.3, slope: 1, y_min: -0.5, y_max: 0.5, material: "glossy",
+                        transform: (translate: (-0.6, 0.5, 1.9))),
+            Hyperboloid(waist_radius: 0.2, slope: 0.5, y_min: -0.3, y_max: 0.3, material: "soft",
+                        transform: (rotate: (0, 0, 30), translate: (2.4, 1.2, 0.8))),
             Sphere(center: (1.4, 0.2, 1), radius: 0.5, material: "soft"),
             Sphere(center: (-1.5, 1.6, -0.5), radius: 0.4, material: "black"),
             Sphere(center: (-1.6, 0.5, 1.2), radius: 0.45, material: "mirror"),
@@ -519,9 +664,10 @@ mod tests {
             let text = ROOM.replace("MODE", mode);
             let loaded =
                 load_scene_text(&text, "room.ron", &small()).unwrap_or_else(|e| panic!("{mode}: {e}"));
-            let (shaded, asked) = compare_with_the_tracer(mode, &loaded);
-            // Most packets qualify; those meeting the mirror (with
-            // reflections on) go to the tracer.
+            let (shaded, asked, on_hyperboloids) = compare_with_the_tracer(mode, &loaded);
+            assert!(on_hyperboloids > 0, "{mode}: no lane on a hyperboloid");
+            // Most packets qualify; those meeting the rotated hyperboloid
+            // or (with reflections on) the mirror go to the tracer.
             assert!(
                 shaded * 10 > asked * 8,
                 "{mode}: {shaded} of {asked} packets shaded side by side"
