@@ -26,7 +26,9 @@
 pub use avx2::shade_camera_packet_avx2;
 
 /// Whether a render's packets may be shaded side by side: it follows no
-/// footprints, casts hard shadows or none, and its lights are points.
+/// footprints, casts hard shadows or none, its lights are points, and
+/// some material can be shaded in the lanes (so that a scene of textures
+/// and glass does not try every packet in vain).
 #[inline(always)]
 pub fn packet_shading_applies(world: &crate::world::World, settings: &crate::render::RenderSettings) -> bool {
     !world.needs_footprints
@@ -35,6 +37,25 @@ pub fn packet_shading_applies(world: &crate::world::World, settings: &crate::ren
             .lights
             .iter()
             .all(|light| matches!(light.kind, crate::shading::light::LightKind::Point))
+        && world
+            .materials
+            .iter()
+            .any(|material| shades_in_lanes(material, settings))
+}
+
+/// Whether a hit on `material` can be shaded in the lanes: it has no
+/// texture, and spawns no reflected or refracted ray in this render.
+#[inline(always)]
+fn shades_in_lanes(
+    material: &crate::shading::material::Material,
+    settings: &crate::render::RenderSettings,
+) -> bool {
+    let mode = &settings.mode;
+    let spawns_any = match material.refractive_index {
+        Some(_) => mode.reflection || mode.refraction,
+        None => mode.reflection && material.reflectivity > 0.0,
+    };
+    material.texture.is_none() && !(spawns_any && settings.reflection_depth > 0)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -313,11 +334,7 @@ mod avx2 {
             };
             let material =
                 &world.materials[world.primitives[index as usize].material_of_part(part, &world.shared)];
-            let spawns_any = match material.refractive_index {
-                Some(_) => mode.reflection || mode.refraction,
-                None => mode.reflection && material.reflectivity > 0.0,
-            };
-            if material.texture.is_some() || (spawns_any && settings.reflection_depth > 0) {
+            if !super::shades_in_lanes(material, settings) {
                 return None;
             }
             let hit = &mut hits[lane];
@@ -687,13 +704,42 @@ mod tests {
         }
     }
 
-    /// A soft shadow, a spot light or a texture filtered over the
-    /// footprint keeps a render's packets with the tracer.
+    /// The room with every material textured or spawning rays but the
+    /// floor.
+    fn glass_and_textures_but_one_plain(room: &str, checker: &str) -> String {
+        room.replace(r#""glossy": ("#, r#""glossy": (refractive_index: 1.5, "#)
+            .replace(r#""soft": ("#, &format!(r#""soft": ({checker}, "#))
+            .replace(r#""black": ("#, &format!(r#""black": ({checker}, "#))
+            .replace("[FullPhong, Shadow]", "[FullPhong, Shadow, Reflection]")
+    }
+
+    /// A soft shadow, a spot light, or materials that are all textured
+    /// or spawn rays keep a render's packets with the tracer.
     #[test]
     fn packet_shading_leaves_what_it_does_not_cover_to_the_tracer() {
         let room = ROOM.replace("MODE", "[FullPhong, Shadow]");
         let load = |text: &str| load_scene_text(text, "room.ron", &small()).expect("scene");
         assert!(packet_shading_applies(&load(&room).world, &load(&room).settings));
+        // Checkers sampled at the hit, so that no footprints are followed:
+        // only the materials keep the packets from the lanes. (The floor's
+        // and the black material's text end alike.)
+        let checker = "texture: Checker(scale: 2, filter: Nearest)";
+        let glass_and_textures = room
+            .replace(
+                "specular: (0, 0, 0)),",
+                &format!("specular: (0, 0, 0), {checker}),"),
+            )
+            .replace(r#""glossy": ("#, r#""glossy": (refractive_index: 1.5, "#)
+            .replace(r#""soft": ("#, &format!(r#""soft": ({checker}, "#))
+            .replace("[FullPhong, Shadow]", "[FullPhong, Shadow, Reflection]");
+        let glass_and_textures = load(&glass_and_textures);
+        assert!(!glass_and_textures.world.needs_footprints);
+        assert!(!packet_shading_applies(
+            &glass_and_textures.world,
+            &glass_and_textures.settings
+        ));
+        let one_plain = load(&glass_and_textures_but_one_plain(&room, checker));
+        assert!(packet_shading_applies(&one_plain.world, &one_plain.settings));
         let soft = room.replace("[FullPhong, Shadow]", "[FullPhong, Shadow, SoftShadowLow]");
         let soft = load(&soft);
         assert!(!packet_shading_applies(&soft.world, &soft.settings));
