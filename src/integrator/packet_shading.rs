@@ -50,12 +50,8 @@ fn shades_in_lanes(
     material: &crate::shading::material::Material,
     settings: &crate::render::RenderSettings,
 ) -> bool {
-    let mode = &settings.mode;
-    let spawns_any = match material.refractive_index {
-        Some(_) => mode.reflection || mode.refraction,
-        None => mode.reflection && material.reflectivity > 0.0,
-    };
-    material.texture.is_none() && !(spawns_any && settings.reflection_depth > 0)
+    let spawns_rays = material.spawns_rays(settings.mode.reflection, settings.mode.refraction);
+    material.texture.is_none() && !(spawns_rays && settings.reflection_depth > 0)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -518,16 +514,18 @@ mod avx2 {
                         response = Triple::select(mask_of(zero, shows), highlight, response);
                     }
                 }
-                // `radiance * emission * response`, the point light's
-                // emission being 1 and its visibility 1.
-                let contribution = splat(zero, light.radiance * 1.0).mul(response);
+                // `radiance * emission * response` times the visibility,
+                // the point light's emission and the seen light's
+                // visibility being 1 (a product with 1 is its factor, bit
+                // for bit).
+                let contribution = splat(zero, light.radiance).mul(response);
                 color = Triple::select(mask_of(zero, seen), color.add(contribution), color);
             }
         }
-        // `total += weight * base_color * local` from zero (the weight and
-        // an untextured base colour are white), or the background.
-        let background = splat(zero, world.background).scale(one);
-        let local = Triple::select(mask_of(zero, hit_bits), color.scale(one), background);
+        // `total += weight * base_color * local` from zero, or the
+        // background times the weight: the weight and an untextured base
+        // colour are white, and a product with 1 is its factor.
+        let local = Triple::select(mask_of(zero, hit_bits), color, splat(zero, world.background));
         let total = splat(zero, Color::ZERO).add(local).to_arrays();
         let mut colors = [Color::ZERO; PACKET_RAYS];
         for (lane, color) in colors.iter_mut().enumerate() {

@@ -1376,11 +1376,7 @@ fn spawn_secondary_rays<O: TraceObserver>(
 ) {
     // Most surfaces of most scenes spawn nothing: answer that before any
     // of the set-up below (which the optimiser would otherwise hoist).
-    let spawns_any = match material.refractive_index {
-        Some(_) => settings.mode.reflection || settings.mode.refraction,
-        None => settings.mode.reflection && material.reflectivity > 0.0,
-    };
-    if !spawns_any {
+    if !material.spawns_rays(settings.mode.reflection, settings.mode.refraction) {
         return;
     }
     let direction = parent.ray.direction;

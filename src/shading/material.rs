@@ -94,6 +94,18 @@ impl Material {
             || (full_phong && self.specular != Color::ZERO)
     }
 
+    /// Whether a hit on the material spawns secondary rays in a render
+    /// with `reflection` and `refraction` on or off: a dielectric
+    /// reflects and refracts where either is on, an opaque material
+    /// reflects where reflection is on and it is reflective.
+    #[inline(always)]
+    pub fn spawns_rays(&self, reflection: bool, refraction: bool) -> bool {
+        match self.refractive_index {
+            Some(_) => reflection || refraction,
+            None => reflection && self.reflectivity > 0.0,
+        }
+    }
+
     pub fn is_dielectric(&self) -> bool {
         self.refractive_index.is_some()
     }
