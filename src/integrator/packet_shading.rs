@@ -11,9 +11,11 @@
 //! surface points to the colours, with the values kept in registers.
 //!
 //! It covers the common case and leaves the rest to the tracer: hits on
-//! world-space planes and spheres (or misses), materials without a texture
-//! that spawn no secondary rays, point lights, hard shadows or none, and
-//! no observer. A packet with any other lane returns `None`, and the
+//! world-space planes and spheres and on capped hyperboloids in place or
+//! moved by a translation (or misses), materials that spawn no secondary
+//! rays (textured or not: a render that follows no footprints looks its
+//! textures up at the hit, one lane at a time), point lights, hard
+//! shadows or none, and no observer. A packet with any other lane returns `None`, and the
 //! caller traces its samples one by one.
 //!
 //! Every lane gets the scalar tracer's operations in its order, so the
@@ -43,15 +45,16 @@ pub fn packet_shading_applies(world: &crate::world::World, settings: &crate::ren
             .any(|material| shades_in_lanes(material, settings))
 }
 
-/// Whether a hit on `material` can be shaded in the lanes: it has no
-/// texture, and spawns no reflected or refracted ray in this render.
+/// Whether a hit on `material` can be shaded in the lanes: it spawns no
+/// reflected or refracted ray in this render. (A texture is looked up at
+/// the hit, which is all a render that follows no footprints does.)
 #[inline(always)]
 fn shades_in_lanes(
     material: &crate::shading::material::Material,
     settings: &crate::render::RenderSettings,
 ) -> bool {
     let spawns_rays = material.spawns_rays(settings.mode.reflection, settings.mode.refraction);
-    material.texture.is_none() && !(spawns_rays && settings.reflection_depth > 0)
+    !(spawns_rays && settings.reflection_depth > 0)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -242,6 +245,9 @@ mod avx2 {
         to_world: glam::DVec3,
         magnification: f64,
         primitive: u32,
+        part: u32,
+        /// The material's index in the world.
+        material: usize,
         ambient: Color,
         diffuse: Color,
         specular: Color,
@@ -298,6 +304,8 @@ mod avx2 {
         hyperboloid: u32,
         /// Placed by a translation (their points made in object space).
         placed: u32,
+        /// On a textured material.
+        textured: u32,
     }
 
     /// The colours of the four camera samples whose rays are `rays` and
@@ -328,13 +336,16 @@ mod avx2 {
             let Some((t, part, index)) = first_hits[lane] else {
                 continue;
             };
-            let material =
-                &world.materials[world.primitives[index as usize].material_of_part(part, &world.shared)];
+            let material_index = world.primitives[index as usize].material_of_part(part, &world.shared);
+            let material = &world.materials[material_index];
             if !super::shades_in_lanes(material, settings) {
                 return None;
             }
             let hit = &mut hits[lane];
-            (hit.t, hit.primitive) = (t, index);
+            (hit.t, hit.primitive, hit.part, hit.material) = (t, index, part, material_index);
+            if material.texture.is_some() {
+                kinds.textured |= 1 << lane;
+            }
             gather_shape(world, (index, part), lane, hit, &mut kinds)?;
             (hit.ambient, hit.diffuse, hit.specular, hit.shininess) = (
                 material.ambient,
@@ -416,6 +427,8 @@ mod avx2 {
             normal = Triple::select(is_hyperboloid, surface_normal, normal);
             error_bound = F64x4Avx::select(is_hyperboloid, surface_error, error_bound);
         }
+        // Where a texture is looked up: the point in object space.
+        let object_position = position;
         if kinds.placed != 0 {
             // `Primitive::surface_point` back in world space:
             // `point_to_world`, `normal_to_world` (renormalised) and
@@ -525,6 +538,28 @@ mod avx2 {
         // `total += weight * base_color * local` from zero, or the
         // background times the weight: the weight and an untextured base
         // colour are white, and a product with 1 is its factor.
+        if kinds.textured != 0 {
+            // `World::base_color` without a footprint, one lane at a time.
+            let positions = object_position.to_arrays();
+            let mut base_colors = [Color::ONE; LANES];
+            for (lane, (hit, base_color)) in hits.iter().zip(&mut base_colors).enumerate() {
+                if kinds.textured & (1 << lane) == 0 {
+                    continue;
+                }
+                if let Some(texture) = &world.materials[hit.material].texture {
+                    let at = glam::DVec3::new(positions[0][lane], positions[1][lane], positions[2][lane]);
+                    let uv = world.primitives[hit.primitive as usize]
+                        .shape
+                        .texture_coordinates(hit.part, at);
+                    *base_color = texture.evaluate(uv, None, &world.images);
+                }
+            }
+            color = Triple::select(
+                mask_of(zero, kinds.textured),
+                unsafe { lanes_of(&base_colors) }.mul(color),
+                color,
+            );
+        }
         let local = Triple::select(mask_of(zero, hit_bits), color, splat(zero, world.background));
         let total = splat(zero, Color::ZERO).add(local).to_arrays();
         let mut colors = [Color::ZERO; PACKET_RAYS];
@@ -690,6 +725,28 @@ mod tests {
             shaded_in_all += shaded;
         }
         assert!(shaded_in_all > 0);
+        // Textures looked up at the hit: a checker on the floor, a
+        // rotated one on the wall and the hyperboloid in place, an image
+        // (bilinear) on the spheres and on the hyperboloid moved by a
+        // translation (its points in object space).
+        let checker = "texture: Checker(scale: 2, filter: Nearest)";
+        let image = r#"texture: Image(path: "textures/marble.png", filter: Bilinear, uv_scale: (3, 2))"#;
+        let textured = ROOM
+            .replace("MODE", "[FullPhong, Shadow]")
+            .replace(r#""floor": ("#, &format!(r#""floor": ({checker}, "#))
+            .replace(
+                r#""soft": ("#,
+                r#""soft": (texture: Checker(colors: ((0.9, 0.2, 0.1), (0.1, 0.3, 0.9)), filter: Nearest, uv_rotation: 30), "#,
+            )
+            .replace(r#""glossy": ("#, &format!(r#""glossy": ({image}, "#));
+        let loaded = load_scene_text(&textured, "room.ron", &small()).expect("textured room");
+        assert!(!loaded.world.needs_footprints);
+        let (shaded, asked, on_hyperboloids) = compare_with_the_tracer("textured", &loaded);
+        assert!(on_hyperboloids > 0, "textured: no lane on a hyperboloid");
+        assert!(
+            shaded * 10 > asked * 8,
+            "textured: {shaded} of {asked} packets shaded side by side"
+        );
         // The gallery's scenes, where packets apply.
         let scenes = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
         for entry in std::fs::read_dir(&scenes).expect("scenes") {
@@ -702,25 +759,17 @@ mod tests {
         }
     }
 
-    /// The room with every material textured or spawning rays but the
-    /// floor.
-    fn glass_and_textures_but_one_plain(room: &str, checker: &str) -> String {
-        room.replace(r#""glossy": ("#, r#""glossy": (refractive_index: 1.5, "#)
-            .replace(r#""soft": ("#, &format!(r#""soft": ({checker}, "#))
-            .replace(r#""black": ("#, &format!(r#""black": ({checker}, "#))
-            .replace("[FullPhong, Shadow]", "[FullPhong, Shadow, Reflection]")
-    }
-
-    /// A soft shadow, a spot light, or materials that are all textured
-    /// or spawn rays keep a render's packets with the tracer.
+    /// A soft shadow, a spot light, a texture filtered over footprints, or
+    /// materials that all spawn rays keep a render's packets with the
+    /// tracer; textures looked up at the hit do not.
     #[test]
     fn packet_shading_leaves_what_it_does_not_cover_to_the_tracer() {
         let room = ROOM.replace("MODE", "[FullPhong, Shadow]");
         let load = |text: &str| load_scene_text(text, "room.ron", &small()).expect("scene");
         assert!(packet_shading_applies(&load(&room).world, &load(&room).settings));
-        // Checkers sampled at the hit, so that no footprints are followed:
-        // only the materials keep the packets from the lanes. (The floor's
-        // and the black material's text end alike.)
+        // Glass, and checkers sampled at the hit (no footprints followed):
+        // the textured materials are shaded in the lanes. (The floor's and
+        // the black material's text end alike.)
         let checker = "texture: Checker(scale: 2, filter: Nearest)";
         let glass_and_textures = room
             .replace(
@@ -732,12 +781,26 @@ mod tests {
             .replace("[FullPhong, Shadow]", "[FullPhong, Shadow, Reflection]");
         let glass_and_textures = load(&glass_and_textures);
         assert!(!glass_and_textures.world.needs_footprints);
-        assert!(!packet_shading_applies(
+        assert!(packet_shading_applies(
             &glass_and_textures.world,
             &glass_and_textures.settings
         ));
-        let one_plain = load(&glass_and_textures_but_one_plain(&room, checker));
-        assert!(packet_shading_applies(&one_plain.world, &one_plain.settings));
+        // Every material spawning rays.
+        let all_spawn_rays = room
+            .replace(r#""floor": ("#, r#""floor": (reflectivity: 0.5, "#)
+            .replace(r#""soft": ("#, r#""soft": (reflectivity: 0.5, "#)
+            .replace(r#""black": ("#, r#""black": (reflectivity: 0.5, "#)
+            .replace(r#""glossy": ("#, r#""glossy": (refractive_index: 1.5, "#)
+            .replace("[FullPhong, Shadow]", "[FullPhong, Shadow, Reflection]");
+        let all_spawn_rays = load(&all_spawn_rays);
+        assert!(!packet_shading_applies(
+            &all_spawn_rays.world,
+            &all_spawn_rays.settings
+        ));
+        // A checker filtered over the footprint (its default filter).
+        let filtered = load(&room.replace(r#""floor": ("#, r#""floor": (texture: Checker(scale: 2), "#));
+        assert!(filtered.world.needs_footprints);
+        assert!(!packet_shading_applies(&filtered.world, &filtered.settings));
         let soft = room.replace("[FullPhong, Shadow]", "[FullPhong, Shadow, SoftShadowLow]");
         let soft = load(&soft);
         assert!(!packet_shading_applies(&soft.world, &soft.settings));
