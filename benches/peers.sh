@@ -9,8 +9,9 @@
 # bounce); the peers, like `glass__spp16`, sample the checker at the hit.
 # Its row shows what that filtering costs; POV-Ray renders the same twin.
 # Each is the fastest of 3 runs, rtx's and POV-Ray's taking turns. rtx
-# also renders each scene twice on one thread: its one-thread time over
-# its two-thread time (the fastest of each) is the scaling column. The
+# then renders each scene three times on one thread and three times on
+# two, taking turns: the fastest one-thread time over the fastest
+# two-thread time of those is the scaling column. The
 # last column is what the machine gives two independent renders: two
 # one-thread rtx processes of the scene run at once, twice, and the
 # one-thread time over the slower of the pair, times 2 (the best of the
@@ -84,12 +85,19 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
     fi
   done
   rtx_best=$(printf '%s\n' "${rtx_s[@]}" | fastest)
-  one_s=()
-  for _ in 1 2; do
-    line=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx1.png" --threads 1)
-    one_s+=("$(render_seconds <<< "$line")")
+  # The scaling column from one-thread and two-thread renders that take
+  # turns (the order swapped each time), so that both meet the VM in the
+  # same state: the two-thread renders above are minutes apart, between
+  # POV-Ray's.
+  one_s=() two_s=()
+  for turn in 1 2 3; do
+    for threads in $([ "$turn" = 2 ] && echo 2 1 || echo 1 2); do
+      line=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx$threads.png" --threads "$threads")
+      if [ "$threads" = 1 ]; then one_s+=("$(render_seconds <<< "$line")"); else two_s+=("$(render_seconds <<< "$line")"); fi
+    done
   done
   one_best=$(printf '%s\n' "${one_s[@]}" | fastest)
+  two_best=$(printf '%s\n' "${two_s[@]}" | fastest)
   pair_slower=()
   for _ in 1 2; do
     ./target/release/rtx render "$out/$name.ron" -o "$out/$name.pair_a.png" --threads 1 > "$out/pair_a.txt" &
@@ -102,7 +110,7 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
   done
   pair_best=$(printf '%s\n' "${pair_slower[@]}" | fastest)
   machine_scaling=$(awk -v o="$one_best" -v p="$pair_best" 'BEGIN { printf "%.2f", 2 * o / p }')
-  scaling=$(awk -v o="$one_best" -v t="$rtx_best" 'BEGIN { printf "%.2f", o / t }')
+  scaling=$(awk -v o="$one_best" -v t="$two_best" 'BEGIN { printf "%.2f", o / t }')
   rays=$(awk -v s="${rtx_s[2]}" -v m="$rtx_m" 'BEGIN { print s * m }')
   rtx_rate=$(awk -v r="$rays" -v s="$rtx_best" 'BEGIN { printf "%.2f", r / s }')
   pov_best="-" pov_rate="-" ratio="-"
