@@ -191,16 +191,37 @@ impl World {
         material: &Material,
         footprint: Option<&UvFootprint>,
     ) -> Color {
+        self.base_color_at(
+            material,
+            (hit.primitive, hit.part),
+            hit.object_position,
+            hit.mesh_uv,
+            footprint,
+        )
+    }
+
+    /// [`World::base_color`] from the pieces of a hit: the primitive and
+    /// part hit, the object-space point, and a mesh's interpolated (u, v)
+    /// (which, where there is one, stands for the point's).
+    #[inline(always)]
+    pub fn base_color_at(
+        &self,
+        material: &Material,
+        (primitive, part): (usize, u32),
+        object_position: glam::DVec3,
+        mesh_uv: Option<glam::DVec2>,
+        footprint: Option<&UvFootprint>,
+    ) -> Color {
         match &material.texture {
             None => Color::ONE,
             Some(texture) => {
                 // A match, not `unwrap_or_else`: the optimiser left the
                 // closure out of line, outside the CPU-specific build.
-                let uv = match hit.mesh_uv {
+                let uv = match mesh_uv {
                     Some(uv) => uv,
-                    None => self.primitives[hit.primitive]
+                    None => self.primitives[primitive]
                         .shape
-                        .texture_coordinates(hit.part, hit.object_position),
+                        .texture_coordinates(part, object_position),
                 };
                 texture.evaluate(uv, footprint, &self.images)
             }

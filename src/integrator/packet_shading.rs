@@ -15,8 +15,8 @@
 //! moved by a translation (or misses), materials that spawn no secondary
 //! rays (textured or not: a render that follows no footprints looks its
 //! textures up at the hit, one lane at a time), point lights, hard
-//! shadows or none, and no observer. A packet with any other lane returns `None`, and the
-//! caller traces its samples one by one.
+//! shadows or none, and no observer. A packet with any other lane
+//! returns `None`, and the caller traces its samples one by one.
 //!
 //! Every lane gets the scalar tracer's operations in its order, so the
 //! colours and the rays counted are the tracer's, bit for bit
@@ -546,13 +546,14 @@ mod avx2 {
                 if kinds.textured & (1 << lane) == 0 {
                     continue;
                 }
-                if let Some(texture) = &world.materials[hit.material].texture {
-                    let at = glam::DVec3::new(positions[0][lane], positions[1][lane], positions[2][lane]);
-                    let uv = world.primitives[hit.primitive as usize]
-                        .shape
-                        .texture_coordinates(hit.part, at);
-                    *base_color = texture.evaluate(uv, None, &world.images);
-                }
+                let at = glam::DVec3::new(positions[0][lane], positions[1][lane], positions[2][lane]);
+                *base_color = world.base_color_at(
+                    &world.materials[hit.material],
+                    (hit.primitive as usize, hit.part),
+                    at,
+                    None,
+                    None,
+                );
             }
             color = Triple::select(
                 mask_of(zero, kinds.textured),
