@@ -11,8 +11,8 @@
 # Each is the fastest of 3 runs, rtx's and POV-Ray's taking turns. rtx
 # then renders each scene three times on one thread and three times on
 # two, taking turns: the fastest one-thread time over the fastest
-# two-thread time of those is the scaling column. The
-# last column is what the machine gives two independent renders: two
+# two-thread time of those is the scaling column. The last column is
+# what the machine gives two independent renders: two
 # one-thread rtx processes of the scene run at once, twice, and the
 # one-thread time over the slower of the pair, times 2 (the best of the
 # two tries). On a machine whose two cores each run as fast with the
@@ -92,8 +92,11 @@ for name in spheres_hard__spp16 soft_shadow__spp16_noexit soft_shadow__spp16 gla
   one_s=() two_s=()
   for turn in 1 2 3; do
     for threads in $([ "$turn" = 2 ] && echo 2 1 || echo 1 2); do
-      line=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx$threads.png" --threads "$threads")
-      if [ "$threads" = 1 ]; then one_s+=("$(render_seconds <<< "$line")"); else two_s+=("$(render_seconds <<< "$line")"); fi
+      seconds=$(./target/release/rtx render "$out/$name.ron" -o "$out/$name.rtx$threads.png" --threads "$threads" | render_seconds)
+      case $threads in
+        1) one_s+=("$seconds") ;;
+        2) two_s+=("$seconds") ;;
+      esac
     done
   done
   one_best=$(printf '%s\n' "${one_s[@]}" | fastest)
